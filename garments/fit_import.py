@@ -1,7 +1,7 @@
 """Placing an imported pattern (GarmentCode) on drapesim's body: landmarks, then clearance.
 
 GarmentCode places flat panels around its own average body (cm, Y up, soles at y = 0). The
-placement is fitted to the chosen body in four steps:
+placement is fitted to the chosen body in five steps:
 
 1. **Landmarks.** Heights are scaled by the bodies' height ratio (GarmentCode's body is taken
    :data:`GARMENTCODE_BODY_HEIGHT` tall) and the garment's centre axis (the middle of its
@@ -24,13 +24,23 @@ placement is fitted to the chosen body in four steps:
    enclose the body's own torso sections (:func:`garments.drafts.outline.mesh_outline`)
    :data:`CLEARANCE` out, so side seams start near each other; unless that passes within
    half the clearance of a body vertex (an arm or hand beside the hips), when it stays flat.
-4. **Clearance.** Every other panel (sleeves, hoods) is moved along its own normal so that
+4. **Sleeves.** Tilted panels facing front or back on one side of the body (GarmentCode's
+   front and back sleeve halves, :func:`arm_panels`) are swept along their own arm's centre
+   line (:func:`garments.drafts.blocks.arm_path`, as drafted sleeves on a body mesh), each
+   turned so that its length runs along the arm and wrapped half round it, on circles whose
+   perimeter is the sewn width of that arm's panels, at least :data:`CLEARANCE` off the arm
+   and widened where the cap comes nearer the shoulder (:func:`_cleared`), when a flat half
+   would start farther than :data:`SWEEP_REACH` from the body (the arm reaches forward or
+   bends away from GarmentCode's straight one) and no swept half passes within half the
+   clearance of a body vertex; otherwise they stay flat (step 5).
+5. **Clearance.** Every other panel (hoods; sleeves left flat) is moved along its own normal so that
    the body part behind it (the body vertices whose projection onto the panel's plane falls
    inside its outline, widened by :data:`FOOTPRINT_MARGIN`) lies :data:`CLEARANCE` behind
    the panel.
 
 Every panel so starts outside the body and close to it; a panel moved by more than
-:data:`REPORT_SHIFT` along its normal, moved up with its ring, or wrapped, is reported. The
+:data:`REPORT_SHIFT` along its normal, moved up with its ring, or wrapped (around the body or
+its own arm), is reported. The
 fitted pattern's ``style["support"]`` (:func:`support_of`) says where the garment hangs from.
 """
 
@@ -44,7 +54,7 @@ from garments.drafts.outline import mesh_outline
 from garments.errors import GarmentError
 from garments.landmarks import hull_perimeter
 from garments.pattern import Pattern
-from garments.placement import Placement, Wrap, quarter_arc
+from garments.placement import Placement, Wrap, frame, quarter_arc
 
 #: Height assumed for the body GarmentCode's example patterns are placed around [m].
 GARMENTCODE_BODY_HEIGHT = 1.72
@@ -68,6 +78,11 @@ FLOOR_START = 0.01
 #: front and back panels reach up to that height hangs from.
 GARMENTCODE_LEVELS = {"shoulder_y": 1.4566, "bust_y": 1.1997, "waist_y": 1.0877,
                       "hip_y": 0.8529}
+#: A sleeve's flat halves are swept along the arm when one starts farther than this from
+#: the body [m]; nearer, they keep GarmentCode's flat placement (moved clear of the body).
+SWEEP_REACH = 0.32
+#: Most widenings of a swept sleeve's wrap where it comes too near the body.
+CLEAR_STEPS = 6
 #: Moves along the normal larger than this are reported [m].
 REPORT_SHIFT = 0.01
 
@@ -377,6 +392,162 @@ def _leg_wrap(name: str, legs: dict, world, world3: dict, leg: list, torso: Wrap
                    blend=(y_in - 0.02 - t[1], y_in + 0.04 - t[1]))
 
 
+def arm_panels(pattern: Pattern, world3: dict, cx: float) -> dict:
+    """Panels of a sleeve: facing front or back (normal ±z) but tilted (not upright), longer
+    than wide, lying wholly on one side of the centre plane x = cx [m] and running more
+    across than up (GarmentCode cuts a sleeve in a front and a back half lying in front of
+    and behind the arm). ``world3``: each panel's outline placed by the landmarks, (n, 3)
+    [m]. Returns {name: side (−1 or +1)}."""
+    out = {}
+    for p in pattern.panels:
+        R = pattern.placement(p.name).rotation
+        if p.name not in world3 or _upright(R) or abs(abs(R[2, 2]) - 1.0) > 1e-3:
+            continue
+        d = world3[p.name][:, 0] - cx
+        side = -1 if d.mean() < 0 else 1
+        axis = _long_axis(world3[p.name])
+        if np.all(side * d > 0) and abs(axis[0]) > abs(axis[1]) * 0.5:
+            out[p.name] = side
+    return out
+
+
+def _long_axis(points: np.ndarray) -> np.ndarray:
+    """Unit direction (3,) of the largest spread of points (n, 3), its x ≥ 0."""
+    c = points - points.mean(axis=0)
+    axis = np.linalg.svd(c, full_matrices=False)[2][0]
+    return axis if axis[0] >= 0 else -axis
+
+
+def _turned(outline: np.ndarray, turn: float) -> np.ndarray:
+    """Flat points (n, 2) [m] turned counter-clockwise by ``turn`` [deg] (as Wrap.turn)."""
+    a = np.radians(turn)
+    c, s = np.cos(a), np.sin(a)
+    return outline @ np.array([[c, -s], [s, c]]).T
+
+
+def _sleeve_placements(pattern: Pattern, names: dict, world3: dict,
+                       vertices: np.ndarray, cx: float, clearance: float) -> dict:
+    """Sleeve panels (``names``: {name: side}, from :func:`arm_panels`) swept along their own
+    arm, like a draft's sleeve (:func:`garments.drafts.blocks.arm_path`,
+    :func:`~garments.drafts.blocks._wrap_clearing`).
+
+    The panels of one side share GarmentCode's arm axis (the long axis of their placed
+    outlines, towards the hand) and so one distance t [m] from the cap top (their outlines'
+    point nearest the shoulder). Each panel is turned so that its flat direction towards the
+    shoulder becomes its local vertical axis and wrapped around the arm's centre line on
+    circles whose perimeter is the sewn width of that side's panels at t (the halves start
+    with their seams together), ``clearance`` [m] off the arm at least, its middle on the
+    side of the arm it faces (front or back). Returns {name: Placement}.
+    """
+    from scipy.spatial import cKDTree
+
+    from garments.drafts.blocks import ARM_TRACK_START, _wrap_clearing, arm_path
+
+    pm = pattern.panel_map
+    tree = cKDTree(vertices)
+    out = {}
+    for side in (-1, 1):
+        mine = [n for n, sd in names.items() if sd == side]
+        if not mine:
+            continue
+        pts = np.vstack([world3[n] for n in mine])
+        ax = sum(_long_axis(world3[n]) for n in mine) * side  # towards the hand
+        ax /= np.linalg.norm(ax)
+        s0 = float((pts @ ax).min())
+        length = float((pts @ ax).max()) - s0
+        top = pts.mean(axis=0) + ax * (s0 - float(pts.mean(axis=0) @ ax))
+        path = arm_path(vertices, top + ax * ARM_TRACK_START, ax, top, length, side=side,
+                        x_min=side * top[0] - 0.01)
+        arm = vertices[side * (vertices[:, 0] - cx) > side * (top[0] - cx) - 0.01]
+        y_axis = -(path[1] - path[0]) / np.linalg.norm(path[1] - path[0])
+        flat = {}
+        for n in mine:
+            R = pattern.placement(n).rotation
+            up = -(R.T @ ax)[:2]
+            turn = float(np.degrees(np.arctan2(up[0], up[1])))  # turns `up` onto +y
+            o = pm[n].outline()
+            origin = o[:-1].mean(axis=0)
+            local = _turned(o - origin, turn)
+            # t = s − s0 = path_start − local y on every outline point
+            start = float(np.mean(world3[n] @ ax + local[:, 1])) - s0
+            flat[n] = (R, turn, origin, local, start)
+        ts = np.linspace(0.0, length, 41)
+        sewn = sum(panel_widths(flat[n][3], flat[n][4] - ts) for n in mine)
+        for n in mine:
+            R, turn, origin, local, start = flat[n]
+            z = R[:, 2] - y_axis * (R[:, 2] @ y_axis)
+            rot = frame(np.cross(y_axis, z / np.linalg.norm(z)), y_axis)
+            rows = []
+            a_, b_ = local[:-1], local[1:]
+            for t, c in zip(ts, sewn, strict=True):
+                y = start - t
+                cross = (a_[:, 1] > y) != (b_[:, 1] > y)
+                if not cross.any() or c <= 0:
+                    continue
+                tt = (y - a_[cross, 1]) / (b_[cross, 1] - a_[cross, 1])
+                xs = a_[cross, 0] + tt * (b_[cross, 0] - a_[cross, 0])
+                r = max(c / (2.0 * np.pi), clearance)
+                rows.append((y, r, r, 0.0, 2.0, 0.0, 0.5 * float(xs.min() + xs.max())))
+            if len(rows) < 2:
+                continue
+            rows = rows[::-1]  # heights increasing
+            w = _wrap_clearing(Wrap(rows[0][1], profile=tuple(rows), turn=turn), arm, path,
+                               start)
+            out[n] = _cleared(Placement(path[0] - y_axis * start, rot, w, origin, path=path,
+                                        path_start=start), pm[n], tree, clearance)
+
+    return out
+
+
+def _cleared(pl: Placement, panel, tree, clearance: float) -> Placement:
+    """A swept sleeve placement whose profile rows are widened (up to :data:`CLEAR_STEPS`
+    times) where a sample of the panel (:func:`_panel_samples`) within 2 cm of the row's
+    height lies closer than ``clearance`` [m] to a body vertex (``tree``: a KD-tree of them):
+    the cap by the shoulder and chest, which the arm's own clearing leaves as cut."""
+    samples = _panel_samples(panel)
+    y = _turned(samples - pl.origin, pl.wrap.turn)[:, 1]
+    for _ in range(CLEAR_STEPS):
+        d = tree.query(pl.apply(samples))[0]
+        if d.min() >= clearance:
+            break
+        prof = np.array(pl.wrap.profile)
+        for k, yk in enumerate(prof[:, 0]):
+            band = np.abs(y - yk) < 0.02
+            if band.any() and d[band].min() < clearance:
+                prof[k, 1:3] += clearance - d[band].min() + 0.005
+        pl = replace(pl, wrap=replace(pl.wrap, radius=float(prof[0, 1]), profile=prof))
+    return pl
+
+
+def _sweep_sleeves(pattern: Pattern, arms: dict, sleeves: dict, placements: dict,
+                   report: list, vertices: np.ndarray, clearance: float) -> None:
+    """Step 4: replace an arm's flat sleeve halves (``placements``, ``arms``: {name: side})
+    by their swept placements (``sleeves``) where a flat half starts farther than
+    :data:`SWEEP_REACH` from the body (an arm reaching forward or bent away from GarmentCode's
+    straight one) and no swept half comes within half the clearance of the body; ``report``
+    gets one line per swept panel instead of its flat move."""
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(vertices)
+    pm = pattern.panel_map
+    for side in (-1, 1):
+        mine = [n for n, sd in arms.items() if sd == side and n in sleeves]
+        if not mine:
+            continue
+        samples = {n: _panel_samples(pm[n]) for n in mine}
+        far = max(float(tree.query(placements[n].apply(samples[n]))[0].max()) for n in mine)
+        if far <= SWEEP_REACH or any(
+                tree.query(sleeves[n].apply(samples[n]))[0].min() <= 0.5 * clearance
+                for n in mine):
+            continue
+        for n in mine:
+            placements[n] = sleeves[n]
+            report[:] = [r for r in report if not r.startswith(f"panel {n}: moved")]
+            report.append(f"panel {n}: wrapped around its own arm along the arm's centre line, "
+                          f"{clearance * 100:.0f} cm off it at least (flat, its arm's halves "
+                          f"started up to {far * 100:.0f} cm from the body)")
+
+
 def fit_imported(pattern: Pattern, vertices, *, clearance: float = CLEARANCE,
                  source_height: float = GARMENTCODE_BODY_HEIGHT, wrap: bool = True
                  ) -> tuple[Pattern, list[str]]:
@@ -456,6 +627,10 @@ def fit_imported(pattern: Pattern, vertices, *, clearance: float = CLEARANCE,
     world3 = {n: pattern.placement(n).apply(pm[n].outline())
               - pattern.placement(n).translation + moved[n] for n in upright}
     legs = leg_panels(pattern, world3, upright, cx, crotch) if wrap else {}
+    tilted = {n: pattern.placement(n).apply(pm[n].outline())
+              - pattern.placement(n).translation + moved[n] for n in moved if n not in upright}
+    arms = arm_panels(pattern, tilted, cx) if wrap else {}
+    sleeves = _sleeve_placements(pattern, arms, tilted, v, cx, clearance) if arms else {}
     leg_rows = leg_sections(sections, cx, crotch)
     placements = {}
     for p in pattern.panels:
@@ -487,7 +662,7 @@ def fit_imported(pattern: Pattern, vertices, *, clearance: float = CLEARANCE,
                                  f", {OVERLAP_CLEARANCE * 100:.0f} cm more over a ring below"))
                 continue
             # an arm or hand lies in the way: the panel stays flat, moved clear below
-        # 3. clearance: along the normal, off the body part behind the panel
+        # 5. clearance: along the normal, off the body part behind the panel
         c2 = p.outline()[:-1].mean(axis=0)
         n = R[:, 2]
         rel = v - (R @ np.append(c2 - pl.origin, 0.0) + t)
@@ -505,6 +680,7 @@ def fit_imported(pattern: Pattern, vertices, *, clearance: float = CLEARANCE,
             report.append(f"panel {p.name}: moved {abs(shift) * 100:.1f} cm {way} to start "
                           f"{clearance * 100:.0f} cm off the body")
         placements[p.name] = Placement(t, R, None, pl.origin)
+    _sweep_sleeves(pattern, arms, sleeves, placements, report, v, clearance)
     style = {**(pattern.style or {}), "support": support_of(pattern, reaches_floor)}
     return replace(pattern, placements=placements, style=style), report
 

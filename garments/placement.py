@@ -57,6 +57,11 @@ class Wrap:
         ``blend[0]`` [m] the points are wrapped by ``lower``, above ``blend[1]`` by this wrap,
         their positions blended linearly in between.
     blend : (float, float), local heights [m] of the blend band (with ``lower``)
+    turn : float
+        Angle [deg] the flat points are first turned by, counter-clockwise about the origin:
+        the flat direction that becomes the local vertical axis is (−sin, cos) of it (a
+        sleeve cut along its flat x wraps with 90° or −90°). Heights, profile rows and the
+        blend band are in the turned coordinates; ``lower`` turns them again by its own.
     """
 
     radius: float
@@ -69,8 +74,13 @@ class Wrap:
     exponent: float = 2.0
     lower: Wrap | None = None
     blend: tuple = (0.0, 0.0)
+    turn: float = 0.0
 
     def __post_init__(self) -> None:
+        if not np.isfinite(self.turn):
+            raise GarmentError("wrap turn must be a finite angle")
+        object.__setattr__(self, "turn", float(self.turn))
+        object.__setattr__(self, "blend", tuple(map(float, self.blend)))
         if not (self.radius > 0 and self.depth_ratio > 0 and self.fold_depth >= 0
                 and self.exponent >= 1):
             raise GarmentError("wrap radius and depth ratio must be > 0, fold depth >= 0")
@@ -141,6 +151,10 @@ class Wrap:
         (n, 3) float, local 3D points, axis along local y through the origin [m]
         """
         q = np.asarray(q, dtype=float)
+        if self.turn:
+            a = np.radians(self.turn)
+            c, s = np.cos(a), np.sin(a)
+            return replace(self, turn=0.0).apply(q @ np.array([[c, -s], [s, c]]).T)
         if self.lower is not None:
             upper = replace(self, lower=None, blend=(0.0, 0.0))._apply(q)
             w = np.clip((q[:, 1] - self.blend[0]) / (self.blend[1] - self.blend[0]), 0.0, 1.0)
@@ -179,6 +193,8 @@ class Wrap:
             del d["lower"], d["blend"]
         else:
             d["lower"], d["blend"] = self.lower.to_dict(), list(self.blend)
+        if not self.turn:
+            del d["turn"]
         return d
 
 

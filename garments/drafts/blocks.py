@@ -10,6 +10,8 @@ pattern around the sections of any other body mesh.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from garments.drafts.outline import (
@@ -523,6 +525,25 @@ def arm_centreline(vertices: np.ndarray, start, direction, length: float, *, sid
     return np.array(pts)
 
 
+def arm_path(vertices: np.ndarray, start, direction, top, length: float, *, side: float,
+             x_min: float) -> np.ndarray:
+    """Axis (k, 3) [m] to sweep a sleeve ``length`` [m] long along: the arm's centre line
+    (:func:`arm_centreline`, tracked from ``start`` along ``direction``, both as there),
+    beginning across from the sleeve's cap top ``top`` (3,) [m]: carried on straight back
+    from the line's start when the cap top lies before it, else cut there."""
+    ax = np.asarray(direction, float) / np.linalg.norm(direction)
+    offset = float((np.asarray(top, float) - start) @ ax)
+    line = arm_centreline(vertices, start, ax, length + max(0.0, -offset) + 0.05, side=side,
+                          x_min=x_min)
+    d0 = (line[1] - line[0]) / np.linalg.norm(line[1] - line[0])
+    if offset < 0:  # the cap top lies before the line's start
+        return np.vstack([line[0] + d0 * offset, line])
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(line, axis=0), axis=1))])
+    k = int(np.searchsorted(s, offset, side="right"))
+    cut = np.array([np.interp(offset, s, line[:, j]) for j in range(3)])
+    return np.vstack([cut, line[k:]])
+
+
 def _wrap_clearing(wrap: Wrap, arm: np.ndarray, path: np.ndarray, path_start: float,
                    slab: float = 0.015, reach: float = 0.12) -> Wrap:
     """A sleeve's wrap with each profile row's radius grown, where needed, to clear the arm
@@ -551,8 +572,7 @@ def _wrap_clearing(wrap: Wrap, arm: np.ndarray, path: np.ndarray, path_start: fl
         if sel.sum() >= 6:
             need = float(np.percentile(radial[sel], 90)) + SLEEVE_CLEARANCE
             rows[k, 1:3] = np.maximum(rows[k, 1:3], need)
-    return Wrap(float(rows[0, 1]), wrap.depth_ratio, wrap.folds, wrap.fold_depth,
-                wrap.fold_start, wrap.fold_full, profile=rows, exponent=wrap.exponent)
+    return replace(wrap, radius=float(rows[0, 1]), profile=rows)
 
 
 def fit_sleeves(pattern, vertices: np.ndarray, placements: dict | None = None):
@@ -591,18 +611,9 @@ def fit_sleeves(pattern, vertices: np.ndarray, placements: dict | None = None):
         top = old.translation + old.rotation[:, 1] * top_y
         # track the arm from where it is clear of the shoulder
         start = np.array(lv.arm_point) * flip + ax * ARM_TRACK_START
-        offset = float((top - start) @ ax)
-        line = arm_centreline(vertices, start, ax, top_y + max(0.0, -offset) + 0.05, side=side,
-                              x_min=0.5 * m.shoulder_width - 0.01)
-        d0 = (line[1] - line[0]) / np.linalg.norm(line[1] - line[0])
-        if offset < 0:  # the cap top lies before the line's start
-            path = np.vstack([line[0] + d0 * offset, line])
-        else:  # ... or along it
-            s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(line, axis=0), axis=1))])
-            k = int(np.searchsorted(s, offset, side="right"))
-            cut = np.array([np.interp(offset, s, line[:, j]) for j in range(3)])
-            path = np.vstack([cut, line[k:]])
-            d0 = (path[1] - path[0]) / np.linalg.norm(path[1] - path[0])
+        path = arm_path(vertices, start, ax, top, top_y, side=side,
+                        x_min=0.5 * m.shoulder_width - 0.01)
+        d0 = (path[1] - path[0]) / np.linalg.norm(path[1] - path[0])
         y_axis = -d0
         up = np.array([0.0, 1.0, 0.0])
         z_axis = up - y_axis * (up @ y_axis)

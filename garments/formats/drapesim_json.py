@@ -123,25 +123,46 @@ def _edge(d, where: str) -> Edge:
 
 
 def _wrap(d, where: str) -> Wrap | None:
+    """A placement's wrap (None for null); ``where`` names the panel (and, for a nested
+    ``lower`` wrap, says so)."""
     if d is None:
         return None
-    known = {"radius", "depth_ratio", "folds", "fold_depth", "fold_start", "fold_full",
-             "profile", "exponent"}
+    numbers = {"radius", "depth_ratio", "fold_depth", "fold_start", "fold_full", "exponent",
+               "turn"}
+    known = numbers | {"folds", "profile", "lower", "blend"}
     if not isinstance(d, dict):
         raise GarmentError(f"{where}: wrap must be an object or null")
     extra = sorted(set(d) - known)
     if extra:
         raise GarmentError(f"{where}: unknown wrap field {extra[0]!r}")
-    kw = {k: _get(d, k, float, where) for k in known - {"profile", "folds"} if k in d}
+    kw = {k: _get(d, k, float, where) for k in numbers if k in d}
     if "radius" not in kw:
         raise GarmentError(f"{where}: wrap: missing 'radius'")
-    folds = int(_get(d, "folds", float, where)) if "folds" in d else 0
+    folds = _get(d, "folds", float, where) if "folds" in d else 0
+    if folds != int(folds):
+        raise GarmentError(f"{where}: wrap 'folds' must be a whole number")
     profile = d.get("profile")
     if profile is not None:
-        profile = _numbers(profile, (None, 5), where, "wrap profile")
+        if not isinstance(profile, list) or not all(isinstance(r, list) for r in profile):
+            raise GarmentError(f"{where}: wrap profile must be a list of rows")
+        widths = sorted({len(r) for r in profile})
+        if not profile or len(widths) != 1 or widths[0] not in (5, 7):
+            bad = next((n for n in widths if n not in (5, 7)), None)
+            raise GarmentError(f"{where}: wrap profile rows must hold 5 or 7 numbers each"
+                               + (f" (got {bad})" if bad is not None else " (mixed)"))
+        profile = tuple(map(tuple, _numbers(profile, (None, widths[0]), where,
+                                            "wrap profile")))
+    lower = d.get("lower")
+    if lower is not None:
+        lower = _wrap(lower, f"{where} lower wrap")
+        if "blend" not in d:
+            raise GarmentError(f"{where}: wrap with 'lower' needs 'blend' (two heights)")
+    if "blend" in d and d["blend"] is not None:
+        if lower is None:
+            raise GarmentError(f"{where}: wrap 'blend' needs a 'lower' wrap")
+        kw["blend"] = tuple(_numbers(d["blend"], (2,), where, "wrap blend"))
     try:
-        return Wrap(folds=folds, profile=None if profile is None else tuple(map(tuple, profile)),
-                    **kw)
+        return Wrap(folds=int(folds), profile=profile, lower=lower, **kw)
     except GarmentError as exc:
         raise GarmentError(f"{where}: {exc}") from None
 

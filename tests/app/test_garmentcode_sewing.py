@@ -11,10 +11,12 @@ jumpsuit's legs, longer than a 168 cm body's, may rest on it, never below it).
 Each garment runs on one built-in mannequin and one real body by default (the bodies it is
 cut for: GarmentCode's average body has a 84 cm waist, so the pencil dress goes on the women's
 bodies, the shirt and the hoody on the men's); the jumpsuit, the slowest, runs on the real
-female body only. ``DRAPESIM_FULL=1`` runs all sixteen combinations. The jumpsuit does not
-hang on the men's bodies yet (known failure, marked xfail, run only with DRAPESIM_FULL=1):
-its flat sleeves start far from the male mesh's forward-reaching forearms, and on men-50 the
-drape diverges after sewing.
+female body only. ``DRAPESIM_FULL=1`` runs all sixteen combinations. On the male mesh its
+sleeves start swept along the forward-reaching arms (flat, they started 34 cm from them). On
+men-50 the jumpsuit does not hang yet (known failure, marked xfail, run only with
+DRAPESIM_FULL=1): it is cut for a slimmer body (its trouser ring is 4 % shorter than men-50's
+girth at every level) and sewing stalls until the zip closes it: two side seams at the waist
+stay open (its sleeves start flat there; swept along the arms, the drape diverges instead).
 """
 
 import os
@@ -35,10 +37,10 @@ BODIES = {"women-38": None, "men-50": None, "female": "mh_female_size38.obj",
 DEFAULT = [("dress_pencil", "women-38"), ("dress_pencil", "female"),
            ("shirt_mean", "men-50"), ("shirt_mean", "male"),
            ("hoody_mean", "men-50"), ("hoody_mean", "male"), ("js_mean_all", "female")]
-_JUMPSUIT = pytest.mark.xfail(reason="flat sleeves on forward-reaching forearms; drape "
-                              "diverges on men-50 (issue 9)", strict=False)
+_JUMPSUIT = pytest.mark.xfail(reason="cut for a slimmer body than men-50: sewing stalls, two "
+                              "waist side seams stay open (issue 9)", strict=False)
 FULL = [pytest.param(g, b, marks=_JUMPSUIT)
-        if g == "js_mean_all" and b in ("men-50", "male") else (g, b)
+        if g == "js_mean_all" and b == "men-50" else (g, b)
         for g in SPACING for b in BODIES]
 CASES = FULL if os.environ.get("DRAPESIM_FULL") == "1" else DEFAULT
 
@@ -220,3 +222,24 @@ def test_leg_wrap_puts_the_panel_middle_on_the_leg_front_and_blends_into_the_tor
     assert np.allclose(x[below], leg.apply(q[below]))
     assert np.allclose(x[above], Wrap(1.0, profile=torso.profile).apply(q[above]))
     assert np.linalg.norm(np.diff(x, axis=0), axis=1).max() < 0.03  # 7 mm steps in height
+
+
+@pytest.mark.parametrize("body", ["male"])
+def test_fitted_sleeves_start_around_their_own_arm(shared_data, body):
+    """The jumpsuit's sleeve halves start swept along the male mesh's forward-reaching arms:
+    every sample of each half lies outside the body, at least half the clearance off it and
+    within 12 cm of it (flat, they started up to 34 cm in front of the forearm)."""
+    from garments.fit_import import CLEARANCE, _panel_samples, fit_imported
+    from garments.formats import load_pattern
+
+    v = _body_vertices(shared_data, body)
+    path = shared_data / "patterns" / "garmentcode" / "js_mean_all_specification.json"
+    p, report = fit_imported(load_pattern(path), v)
+    pm = p.panel_map
+    sleeves = [n for n in pm if "sleeve" in n]
+    assert len(sleeves) == 4
+    for n in sleeves:
+        assert any(r.startswith(f"panel {n}: wrapped around its own arm") for r in report)
+        x = p.placement(n).apply(_panel_samples(pm[n]))
+        d = np.sqrt(((x[:, None] - v[None, ::2]) ** 2).sum(-1)).min(axis=1)
+        assert d.min() > 0.5 * CLEARANCE and d.max() < 0.12

@@ -16,7 +16,7 @@ from garments.formats.drapesim_json import (
     save_pattern,
 )
 from garments.pattern import Pattern
-from garments.placement import Placement
+from garments.placement import Placement, Wrap
 
 VARIANTS = [(g, v) for g, vs in list_garments().items() for v in vs]
 
@@ -46,6 +46,69 @@ def test_round_trip_keeps_swept_placements(tmp_path):
     assert dumps(r) == dumps(q)
     rest = p.panel("sleeve_left").outline()
     assert np.array_equal(r.placement("sleeve_left").apply(rest), swept.apply(rest))
+
+
+def _leg_sleeve_wrap() -> Wrap:
+    """A wrap using every field: a turned upper wrap with 7-number rows, folds and a lower
+    wrap (itself turned) blended in."""
+    leg = Wrap(1.0, profile=((0.0, 0.08, 0.1, 0.01, 2.0, -0.1, -0.15),
+                             (0.4, 0.07, 0.09, 0.0, 2.0, -0.09, -0.12)), turn=-12.5)
+    return Wrap(0.3, depth_ratio=0.8, folds=6, fold_depth=0.01, fold_start=0.1, fold_full=0.3,
+                profile=((0.0, 0.2, 0.12, 0.0, 2.5), (0.6, 0.18, 0.11, 0.01, 2.5)),
+                exponent=2.5, lower=leg, blend=(0.3, 0.4), turn=85.0)
+
+
+def test_round_trip_keeps_every_wrap_field(tmp_path):
+    """write → read gives an equal placement: the wrap with its lower wrap, blend band and
+    turn, the path and its start."""
+    p = draft("shirt")
+    pl = p.placement("sleeve_left")
+    path = np.array([[0.25, 1.35, 0.0], [0.4, 1.2, 0.02], [0.45, 1.0, 0.2]])
+    full = Placement(pl.translation, pl.rotation, _leg_sleeve_wrap(), np.array([0.01, 0.2]),
+                     path, 0.45)
+    q = Pattern(p.garment, p.variant, p.panels, p.seams, {**p.placements, "sleeve_left": full},
+                p.measurements, p.style)
+    save_pattern(q, tmp_path / "q.json")
+    r = load_pattern(tmp_path / "q.json").placement("sleeve_left")
+    assert r.wrap == full.wrap and r.wrap.lower.turn == -12.5 and r.wrap.blend == (0.3, 0.4)
+    assert r.path_start == full.path_start
+    for a, b in ((r.translation, full.translation), (r.rotation, full.rotation),
+                 (r.origin, full.origin), (r.path, full.path)):
+        assert np.array_equal(a, b)
+    rest = p.panel("sleeve_left").outline()
+    assert np.array_equal(r.apply(rest), full.apply(rest))
+
+
+def _wrapped(d: dict) -> dict:
+    """The dress's first placement with a full wrap (as written), for breaking."""
+    panel = d["panels"][0]
+    panel["placement"]["wrap"] = _leg_sleeve_wrap().to_dict()
+    return panel["placement"]["wrap"]
+
+
+@pytest.mark.parametrize("mutate, expected", [
+    (lambda w: w.pop("blend"), "needs 'blend'"),
+    (lambda w: w.update(blend=[0.4]), "wrap blend must have shape (2,)"),
+    (lambda w: w.update(blend=[0.4, 0.3]), "blend band needs its lower height below"),
+    (lambda w: w.pop("lower"), "'blend' needs a 'lower' wrap"),
+    (lambda w: w.update(turn="left"), "'turn' must be a number"),
+    (lambda w: w["lower"].pop("radius"), "lower wrap: wrap: missing 'radius'"),
+    (lambda w: w["lower"].update(depth_ratio=-1.0), "lower wrap: wrap radius and depth ratio"),
+    (lambda w: w["lower"]["profile"][0].append(1.0), "rows must hold 5 or 7 numbers each (got 8)"),
+    (lambda w: w["profile"][1].pop(), "rows must hold 5 or 7 numbers each (got 4)"),
+    (lambda w: w.update(lower=[1.0]), "lower wrap: wrap must be an object or null"),
+])
+def test_malformed_wrap_fields_give_one_clear_error(tmp_path, mutate, expected):
+    d = copy.deepcopy(_dress())
+    mutate(_wrapped(d))
+    path = tmp_path / "w.json"
+    path.write_text(json.dumps(d))
+    with pytest.raises(GarmentError) as info:
+        load_pattern(path)
+    msg = str(info.value)
+    name = d["panels"][0]["name"]
+    assert msg.startswith(f"{path.name}: panel {name!r} placement") and "\n" not in msg
+    assert expected in msg
 
 
 def test_schema_file_documents_every_top_level_key():
