@@ -42,6 +42,13 @@ Every panel so starts outside the body and close to it; a panel moved by more th
 :data:`REPORT_SHIFT` along its normal, moved up with its ring, or wrapped (around the body or
 its own arm), is reported. The
 fitted pattern's ``style["support"]`` (:func:`support_of`) says where the garment hangs from.
+
+**Fit.** Each closed ring (as many vertical seams as panels) is compared, at every level
+it covers once placed, with the body's girth there (:func:`ring_girth_fit`; per leg below
+the crotch for trousers): ``style["ring_fit"]`` holds the figures, and a ring shorter than
+the body by more than :data:`REPORT_SHORTFALL` is reported with the stretch its fabric must
+take round the body to close it (a woven garment smaller than the body by more than its
+fabric stretches cannot close: a real result, not a failure of the sewing).
 """
 
 from __future__ import annotations
@@ -85,6 +92,9 @@ SWEEP_REACH = 0.32
 CLEAR_STEPS = 6
 #: Moves along the normal larger than this are reported [m].
 REPORT_SHIFT = 0.01
+#: A closed ring shorter than the body's girth by more than this is reported [-] (the
+#: girth's own accuracy: sections of vertices 2.4 cm thick, joined with their neighbours).
+REPORT_SHORTFALL = 0.005
 
 
 def _inside_polygon(poly: np.ndarray, pts: np.ndarray) -> np.ndarray:
@@ -212,9 +222,26 @@ def panel_widths(outline: np.ndarray, ys: np.ndarray) -> np.ndarray:
     return out
 
 
+def vertical_seams(pattern: Pattern, upright: set) -> list:
+    """The seams joining two different upright panels and running more up than across
+    (side, centre and crotch seams)."""
+    pm = pattern.panel_map
+    out = []
+    for s in pattern.seams:
+        pa, pb = s.a.panel, s.b.panel
+        if pa == pb or pa not in upright or pb not in upright:
+            continue
+        edges = [pm[pa].edge(e) for e in s.a.edges]
+        chord = edges[-1].end - edges[0].start
+        if abs(chord[1]) > abs(chord[0]):
+            out.append(s)
+    return out
+
+
 def panel_rings(pattern: Pattern, upright: set) -> list[list[str]]:
-    """Groups of upright panels joined by seams running more up than across (the rings a
-    garment closes into around the body), each sorted by name."""
+    """Groups of upright panels joined by seams running more up than across
+    (:func:`vertical_seams`: the rings a garment closes into around the body), each sorted by
+    name."""
     parent = {n: n for n in upright}
 
     def find(n):
@@ -223,15 +250,8 @@ def panel_rings(pattern: Pattern, upright: set) -> list[list[str]]:
             n = parent[n]
         return n
 
-    pm = pattern.panel_map
-    for s in pattern.seams:
-        pa, pb = s.a.panel, s.b.panel
-        if pa == pb or pa not in upright or pb not in upright:
-            continue
-        edges = [pm[pa].edge(e) for e in s.a.edges]
-        chord = edges[-1].end - edges[0].start
-        if abs(chord[1]) > abs(chord[0]):
-            parent[find(pa)] = find(pb)
+    for s in vertical_seams(pattern, upright):
+        parent[find(s.a.panel)] = find(s.b.panel)
     groups: dict[str, list[str]] = {}
     for n in upright:
         groups.setdefault(find(n), []).append(n)
@@ -281,6 +301,126 @@ def ring_shift(outlines: list, heights, girths, armpit: float) -> tuple[float, f
         if short < best - 1e-6:
             best, best_dy = short, float(dy)
     return best_dy, best
+
+
+def leg_girths(sections: tuple, cx: float, below: float) -> dict:
+    """Per leg (side −1: x < cx, +1: x > cx), the body's section heights [m] lower than
+    ``below`` [m] and that leg's girth there (the convex hull perimeter of its points) [m]:
+    {side: (heights, girths)}."""
+    heights, loops, _ = sections
+    out = {}
+    for side in (-1, 1):
+        hs, gs = [], []
+        for y, loop in zip(heights, loops, strict=True):
+            pts = loop[side * (loop[:, 0] - cx) > 0]
+            if y < below and len(pts) >= 3:
+                hs.append(float(y))
+                gs.append(hull_perimeter(pts))
+        out[side] = (np.array(hs), np.array(gs))
+    return out
+
+
+def ring_girth_fit(outlines: list, heights, girths, armpit: float, *, sides=None,
+                   crotch: float | None = None, legs: dict | None = None,
+                   spans: list | None = None) -> dict | None:
+    """How much shorter than the body a closed ring of panels is, at the levels it covers.
+
+    At every level 1 cm apart within the height that all the ring's panels span (as placed),
+    where as many of its vertical seams cross as it has panels (``spans``: the (lowest,
+    highest) world y of each seam's two sides; the ring is closed only there), 3 cm or more
+    below ``armpit`` and within the body's sections, the ring's sewn
+    circumference (the summed widths of its panels, :func:`panel_widths`: darts sewn) is
+    compared with the body's girth there: shortfall = girth / sewn − 1, the strain the
+    fabric must take round the body for the ring to close over it. A trouser ring (``sides``
+    not all 0) is compared around the whole body from 2 cm above ``crotch`` up and, from
+    5 cm below it down, per leg: the widths of that leg's panels with that leg's girth
+    (``legs``, :func:`leg_girths`).
+
+    Parameters
+    ----------
+    outlines : list of (n, 2) float, each panel's outline as (x, world y) [m]
+    heights, girths : (k,) float, the body's section heights and girths [m]
+    armpit : float, levels above ``armpit`` − 3 cm are not checked (armholes open the ring) [m]
+    sides : list of int, per panel −1 / +1 for a trouser leg's panel, 0 otherwise
+    crotch : float, the body's crotch height [m] (needed with leg panels)
+    legs : {side: (heights, girths)} per leg below the crotch [m]
+    spans : list of ((float, float), (float, float)), the heights [m] each vertical seam of
+        the ring covers on its two sides (None: closed at every level)
+
+    Returns
+    -------
+    None when no level can be checked, else a dict: ``shortfall`` (the largest, [-]; ≤ 0:
+    the ring encloses the body everywhere) at ``y`` [m] (``leg``: whether on a leg there),
+    ``least`` (the smallest shortfall, [-]), ``y_range`` (the lowest and highest level
+    checked) [m] and ``profile`` ([y, shortfall] at every level checked).
+    """
+    sides = [0] * len(outlines) if sides is None else list(sides)
+    lo = max(float(o[:, 1].min()) for o in outlines) + 0.01
+    hi = min(float(o[:, 1].max()) for o in outlines) - 0.01
+    heights, girths = np.asarray(heights, float), np.asarray(girths, float)
+    trousers = any(sides) and crotch is not None and legs is not None
+    rows = []  # (y, shortfall, on a leg)
+    for y in np.arange(lo, hi, 0.01):
+        if y >= armpit - 0.03 or y < heights[0] or y > heights[-1]:
+            continue
+        if spans is not None and sum(
+                1 for (a0, a1), (b0, b1) in spans
+                if a0 + 0.005 < y < a1 - 0.005 and b0 + 0.005 < y < b1 - 0.005) < len(outlines):
+            continue  # fewer seams than panels across it: open there (a slit, a placket)
+        w = np.array([panel_widths(o, np.array([y]))[0] for o in outlines])
+        if trousers and y <= crotch - 0.05:
+            per_leg = []
+            for side in (-1, 1):
+                sewn = float(sum(wi for wi, sd in zip(w, sides, strict=True) if sd == side))
+                lh, lg = legs.get(side, (np.zeros(0), np.zeros(0)))
+                if sewn > 0 and len(lh) and lh[0] <= y <= lh[-1]:
+                    per_leg.append(float(np.interp(y, lh, lg)) / sewn - 1.0)
+            if per_leg:
+                rows.append((float(y), max(per_leg), True))
+        elif (not trousers or y >= crotch + 0.02) and np.all(w > 0):
+            rows.append((float(y), float(np.interp(y, heights, girths)) / float(w.sum()) - 1.0,
+                         False))
+    if not rows:
+        return None
+    worst = max(rows, key=lambda r: r[1])
+    return {"shortfall": worst[1], "y": worst[0], "leg": worst[2],
+            "least": min(r[1] for r in rows), "y_range": [rows[0][0], rows[-1][0]],
+            "profile": [[r[0], r[1]] for r in rows]}
+
+
+def torso_levels(heights, girths, crotch: float, armpit: float) -> dict:
+    """The body's waist (the least girth from 15 cm above ``crotch`` to 5 cm below
+    ``armpit``) and hip (the largest girth between the crotch and the waist) heights [m],
+    from its section ``heights`` and ``girths`` [m]; {} when no section lies there."""
+    h, g = np.asarray(heights, float), np.asarray(girths, float)
+    band = (h > crotch + 0.15) & (h < armpit - 0.05)
+    if not band.any():
+        return {}
+    waist = float(h[band][np.argmin(g[band])])
+    hips = (h > crotch) & (h < waist)
+    return {"waist": waist, **({"hip": float(h[hips][np.argmax(g[hips])])} if hips.any()
+                               else {})}
+
+
+def _level_name(y: float, leg: bool, levels: dict) -> str:
+    """Where the level y [m] lies on the body, in words: "the leg", "the waist" or "the hip"
+    (within 5 cm of it), else "" (the height alone says it)."""
+    if leg:
+        return "the leg"
+    near = [(abs(y - ly), k) for k, ly in levels.items() if abs(y - ly) < 0.05]
+    return f"the {min(near)[1]}" if near else ""
+
+
+def ring_fit_line(ring: list, fit: dict) -> str:
+    """The report line of a ring (``ring``: its panels' names) shorter than the body
+    (``fit``: a :func:`ring_girth_fit` result with ``level`` added)."""
+    lo, hi = fit["y_range"]
+    spread = (f"; {fit['least'] * 100:.1f} % or more at every level from y = {lo:.2f} to "
+              f"{hi:.2f} m" if fit["least"] > 0 else "")
+    at = f"at {fit['level']} (y = {fit['y']:.2f} m{spread})" if fit["level"] else (
+        f"at y = {fit['y']:.2f} m{' (' + spread[2:] + ')' if spread else ''}")
+    return (f"ring {'+'.join(ring)} is {fit['shortfall'] * 100:.1f} % shorter than the body "
+            f"{at}: the fabric must stretch that much around the body to close it")
 
 
 def _clearance_rows(rows: list, clearance: float, over: float | None) -> tuple:
@@ -548,6 +688,53 @@ def _sweep_sleeves(pattern: Pattern, arms: dict, sleeves: dict, placements: dict
                           f"started up to {far * 100:.0f} cm from the body)")
 
 
+def _arms_join(heights: list, loops: list) -> float:
+    """The lowest section height [m] above 60 % of the body's top section whose points
+    spread more than 25 % wider in x than the section below (the arms joining the torso
+    section; a section takes its neighbours' points, so this may lie below the armpit
+    :func:`body_sections` finds); inf when none does."""
+    top = 0.6 * float(heights[-1])
+    for k in range(1, len(heights)):
+        if heights[k] > top and len(loops[k]) and len(loops[k - 1]) and (
+                np.ptp(loops[k][:, 0]) > 1.25 * np.ptp(loops[k - 1][:, 0])):
+            return float(heights[k])
+    return np.inf
+
+
+def _ring_fits(pattern: Pattern, upright: set, world, sections: tuple, girths: list,
+               cx: float, crotch: float, leg_side: dict) -> list[dict]:
+    """:func:`ring_girth_fit` of every closed ring (:func:`panel_rings` of two or more panels
+    joined by as many vertical seams as it has panels) at its fitted height (``world``: a
+    panel's outline as (flat x, world y)), with ``panels`` (its names) and ``level`` (where
+    its largest shortfall lies, in words) added."""
+    heights, loops, armpit = sections
+    armpit = min(armpit, _arms_join(heights, loops))
+    levels = torso_levels(heights, girths, crotch, armpit)
+    legs = leg_girths(sections, cx, crotch)
+    pm = pattern.panel_map
+    lift = {n: float(world(n)[0, 1] - pm[n].outline()[0, 1]) for n in upright}
+
+    def span(side) -> tuple[float, float]:  # world heights of one side of a seam
+        y = np.concatenate([pm[side.panel].edge(e).points_at_fractions(
+            np.linspace(0.0, 1.0, 9))[:, 1] for e in side.edges]) + lift[side.panel]
+        return float(y.min()), float(y.max())
+
+    seams = vertical_seams(pattern, upright)
+    out = []
+    for ring in panel_rings(pattern, upright):
+        mine = [s for s in seams if s.a.panel in ring]
+        if len(ring) < 2 or len(mine) < len(ring):
+            continue  # not closed round the body
+        spans = [(span(s.a), span(s.b)) for s in mine]
+        fit = ring_girth_fit([world(n) for n in ring], heights, girths, armpit,
+                             sides=[leg_side.get(n, 0) for n in ring], crotch=crotch,
+                             legs=legs, spans=spans)
+        if fit is not None:
+            out.append({"panels": list(ring), **fit,
+                        "level": _level_name(fit["y"], fit["leg"], levels)})
+    return out
+
+
 def fit_imported(pattern: Pattern, vertices, *, clearance: float = CLEARANCE,
                  source_height: float = GARMENTCODE_BODY_HEIGHT, wrap: bool = True
                  ) -> tuple[Pattern, list[str]]:
@@ -566,7 +753,9 @@ def fit_imported(pattern: Pattern, vertices, *, clearance: float = CLEARANCE,
     pattern : Pattern with fitted placements
     report : list of str, one line per ring moved up, per panel wrapped, per panel moved
         more than REPORT_SHIFT by the clearance step (and one per panel with no body behind
-        it)
+        it), per closed ring shorter than the body by more than REPORT_SHORTFALL
+        (``style["ring_fit"]``: the figures of every closed ring, see :func:`_ring_fits`;
+        ``style["fit_warnings"]``: those lines)
     """
     v = np.asarray(vertices, float)
     if v.ndim != 2 or v.shape[1] != 3 or len(v) < 100:
@@ -626,7 +815,12 @@ def fit_imported(pattern: Pattern, vertices, *, clearance: float = CLEARANCE,
     crotch = crotch_height(v, cx)
     world3 = {n: pattern.placement(n).apply(pm[n].outline())
               - pattern.placement(n).translation + moved[n] for n in upright}
-    legs = leg_panels(pattern, world3, upright, cx, crotch) if wrap else {}
+    leg_side = leg_panels(pattern, world3, upright, cx, crotch)
+    legs = leg_side if wrap else {}
+    ring_fit = _ring_fits(pattern, upright, world, sections, girths, cx, crotch, leg_side)
+    too_small = [ring_fit_line(f["panels"], f) for f in ring_fit
+                 if f["shortfall"] > REPORT_SHORTFALL]
+    report.extend(too_small)
     tilted = {n: pattern.placement(n).apply(pm[n].outline())
               - pattern.placement(n).translation + moved[n] for n in moved if n not in upright}
     arms = arm_panels(pattern, tilted, cx) if wrap else {}
@@ -681,7 +875,8 @@ def fit_imported(pattern: Pattern, vertices, *, clearance: float = CLEARANCE,
                           f"{clearance * 100:.0f} cm off the body")
         placements[p.name] = Placement(t, R, None, pl.origin)
     _sweep_sleeves(pattern, arms, sleeves, placements, report, v, clearance)
-    style = {**(pattern.style or {}), "support": support_of(pattern, reaches_floor)}
+    style = {**(pattern.style or {}), "support": support_of(pattern, reaches_floor),
+             "ring_fit": ring_fit, "fit_warnings": too_small}
     return replace(pattern, placements=placements, style=style), report
 
 

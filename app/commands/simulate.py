@@ -37,7 +37,8 @@ def summary(metrics: dict) -> str:
             f"particles inside the body; {'held up by the body' if m['held_up'] else 'NOT held up'}"
             f"\n{m['simulated_s']:.2f} s simulated in {m['wall_s']:.1f} s wall "
             f"({m['wall_s'] / max(m['simulated_s'], 1e-9):.1f} s per simulated s), CG median "
-            f"{m['cg_iterations']['median']:.0f} per step")
+            f"{m['cg_iterations']['median']:.0f} per step"
+            + "".join(f"\nfit: {w}" for w in m.get("fit_warnings", ())))
 
 
 def run(args) -> int:

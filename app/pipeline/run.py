@@ -144,6 +144,7 @@ def _metrics(setup: Setup, sim: GarmentSimulation, rec: _Recorder, x: np.ndarray
         "settled": bool(sim.settled),
         "settle_time_s": sim.settle_time,
         **_held_up(x, setup.body_levels, (setup.pattern.style or {}).get("support")),
+        "fit_warnings": list((setup.pattern.style or {}).get("fit_warnings", [])),
         "wall_s": round(wall, 3),
         "simulated_s": round(float(sim.simulated_time), 9),
         "frames": len(rec.positions),

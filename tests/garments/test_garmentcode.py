@@ -233,7 +233,7 @@ def test_fitted_outside_and_near_builtin_mannequin(shared_data, name, sex):
     path = _path(shared_data, name)
     p = fit_to_body(load_pattern(path), body.vertices)
     report = p.style["placement_report"]
-    assert all(isinstance(r, str) and r.startswith("panel ") for r in report)
+    assert all(isinstance(r, str) and r.startswith(("panel ", "ring ")) for r in report)
     mesh = _mesh(str(path), 0.03)
     d = mq.mannequin_sdf(_placed(p, mesh), m)
     assert d.min() > 0.005  # no particle inside (3 cm clearance, less the body's faceting)
