@@ -13,7 +13,7 @@ _initialised: str | None = None
 
 
 def init_taichi(arch: str = "cpu", *, precision: str = "f64", verbose: bool = False,
-                deterministic: bool = False) -> str:
+                deterministic: bool = False, fast_compile: bool = False) -> str:
     """Initialise Taichi once for the whole process.
 
     Parameters
@@ -29,6 +29,10 @@ def init_taichi(arch: str = "cpu", *, precision: str = "f64", verbose: bool = Fa
         On the CPU backend, run kernels on one thread, so that every float sum is taken in the
         same order and a rerun gives the same numbers bit for bit (several threads add their
         partial sums in whatever order they finish).
+    fast_compile : bool
+        Skip Taichi's own IR optimisation passes (``advanced_optimization=False``; LLVM still
+        optimises): kernels compile in about half the time. For runs that compile more than
+        they compute (the unit tests build many small models, each compiled anew).
 
     Returns
     -------
@@ -59,6 +63,8 @@ def init_taichi(arch: str = "cpu", *, precision: str = "f64", verbose: bool = Fa
         print("drapesim: info: no GPU backend available, using the CPU", file=sys.stderr)
         arch = "cpu"
     extra = {"cpu_max_num_threads": 1} if deterministic and arch == "cpu" else {}
+    if fast_compile:
+        extra["advanced_optimization"] = False
     ti.init(arch=candidates[arch][0], default_fp=fp, log_level=log_level, offline_cache=True,
             **extra)
     actual = ti.lang.impl.current_cfg().arch

@@ -4,6 +4,10 @@ The default is the CPU backend in float64 on one thread, which is what CI runs: 
 makes every float sum come out in the same order, so a test gives the same numbers on every
 run (several threads add partial sums in whatever order they finish, and a garment run is
 chaotic enough for that to change its outcome). ``DRAPESIM_TEST_THREADS=all`` uses every core.
+Kernels are compiled without Taichi's own IR optimisations (``fast_compile``): the tests build
+many small models and compile each anew, and this halves the compile time (a unit test of the
+integrators took 42 s cold, 18 s so) while the kernels ran as fast in a profile of the
+viewer's loop; ``DRAPESIM_TEST_COMPILE=full`` compiles as ``drapesim`` does.
 """
 
 import os
@@ -19,7 +23,8 @@ SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 def pytest_configure(config):
     init_taichi(os.environ.get("DRAPESIM_TEST_ARCH", "cpu"),
                 precision=os.environ.get("DRAPESIM_TEST_PRECISION", "f64"),
-                deterministic=os.environ.get("DRAPESIM_TEST_THREADS", "1") != "all")
+                deterministic=os.environ.get("DRAPESIM_TEST_THREADS", "1") != "all",
+                fast_compile=os.environ.get("DRAPESIM_TEST_COMPILE", "fast") == "fast")
 
 
 @pytest.fixture(scope="session")
