@@ -29,13 +29,20 @@ lane_b=(
 # the GarmentCode sewing runs join the shorter lane when they exist
 if [ -e "${SEWING[0]}" ]; then lane_a+=("garmentcode-sewing|${SEWING[*]}"); fi
 
+# Groups whose garment runs were validated with fully optimised kernels compile as drapesim
+# does (a chaotic run's outcome can depend on the last bit; their time is in the stepping, not
+# in compiling); the unit-test groups compile fast (tests/conftest.py).
+FULL_COMPILE=" pipeline garmentcode-sewing "
+
 run_lane() {
-    local name args ok=0
+    local name args mode ok=0
     for entry in "$@"; do
         name=${entry%%|*}
         args=${entry#*|}
+        mode=fast
+        if [[ "$FULL_COMPILE" == *" $name "* ]]; then mode=full; fi
         # shellcheck disable=SC2086  # the arguments are meant to split
-        if "$PY" -m pytest -q $args >"$LOGS/$name.log" 2>&1; then
+        if DRAPESIM_TEST_COMPILE=$mode "$PY" -m pytest -q $args >"$LOGS/$name.log" 2>&1; then
             echo "ok" >"$LOGS/$name.status"
         else
             echo "FAILED" >"$LOGS/$name.status"; ok=1
