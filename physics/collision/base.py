@@ -235,6 +235,9 @@ class Collider:
         self._friction(state.v, state.cons_kind, state.cons_normal, system, dt)
         self._time_assemble = time.perf_counter() - t0
 
+    #: Friction couples no particle pair (the PCG skips this term's matvec_add).
+    couples_particles = False
+
     def matvec_add(self, p, q) -> None:
         """Friction couples no particle pair: nothing off the diagonal."""
 

@@ -74,7 +74,13 @@ class PCGSolver:
         self.qx = ti.Vector.field(3, float, n)  # the extra terms' product (A_extra p)
         self.inv_diag = ti.Matrix.field(3, 3, float, n)
         self.scalars = ti.field(ti.f64, SCALAR_COUNT)
-        self.extra_terms: list = []  # objects with matvec_add(p, y): y += (term) p
+        # Implicit terms whose couplings change every step: objects with matvec_add(p, y),
+        # y += (term) p, called before every iteration's launch; a term that also has the
+        # ti.func ``row_gather(i, p)`` (its row i of the product, a gather) is instead fused
+        # into the iteration's matrix-vector loop (one launch and one pass over the
+        # particles fewer per iteration). At most one term is fused; terms whose
+        # ``couples_particles`` is False (diagonal only) are skipped.
+        self.extra_terms: list = []
 
     @ti.kernel
     def _prepare(self, A: ti.template(), x: ti.template(), kind: ti.template(),
@@ -93,11 +99,14 @@ class PCGSolver:
 
     @ti.kernel
     def _residual(self, A: ti.template(), x: ti.template(), kind: ti.template(),
-                  normal: ti.template(), extra: ti.template(), pos: ti.template()):
+                  normal: ti.template(), extra: ti.template(), pos: ti.template(),
+                  fused: ti.template(), term: ti.template()):
         for k in ti.static(range(SCALAR_COUNT)):
             self.scalars[k] = 0.0
         for i in range(self.n):
             ax = A.row_product(i, x)
+            if ti.static(fused):
+                ax += term.row_gather(i, x)
             if ti.static(extra):
                 ax += self.qx[i]
                 self.qx[i] = ti.Vector.zero(float, 3)
@@ -125,18 +134,22 @@ class PCGSolver:
 
     @ti.kernel
     def _iterate(self, A: ti.template(), x: ti.template(), kind: ti.template(),
-                 normal: ti.template(), extra: ti.template(), pos: ti.template()):
+                 normal: ti.template(), extra: ti.template(), pos: ti.template(),
+                 fused: ti.template(), term: ti.template()):
         """One PCG iteration in one launch (three parallel loops, serial steps between).
 
         q = S(A c + q_extra); α = δ/(c·q); x += α c; r −= α q; s = P⁻¹ r; δ = r·s;
         β = δ/δ_old; c = S(s + β c). ``q_extra`` (self.qx, the extra terms' product of c,
-        filled before the launch) is cleared for the next iteration. Once DONE is set every
+        filled before the launch) is cleared for the next iteration; a ``fused`` term adds its
+        row gather ``term.row_gather(i, c)`` in the same loop. Once DONE is set every
         loop is empty, so iterations launched past convergence cost only their launch.
         """
         m = self.n if self.scalars[DONE] == 0.0 else 0
         self.scalars[CQ] = 0.0
         for i in range(m):
             ac = A.row_product(i, self.c)
+            if ti.static(fused):
+                ac += term.row_gather(i, self.c)
             if ti.static(extra):
                 ac += self.qx[i]
                 self.qx[i] = ti.Vector.zero(float, 3)
@@ -244,7 +257,11 @@ class PCGSolver:
         if self.use_coarse and positions is None:
             raise ValueError("the 'two-level' preconditioner needs positions=...")
         pos = positions if self.use_coarse else x
-        extra = bool(self.extra_terms)
+        fused = [t for t in self.extra_terms if hasattr(t, "row_gather")][:1]
+        term = fused[0] if fused else self
+        rest = [t for t in self.extra_terms
+                if t is not term and getattr(t, "couples_particles", True)]
+        extra = bool(rest)
         self._prepare(A, x, kind, normal, self.preconditioner)
         if self.use_lines:
             self.lines.factor(A, kind, normal)
@@ -252,9 +269,9 @@ class PCGSolver:
             self.coarse.build(A, pos, kind, normal)
         if extra:
             self._zero_extra()
-            for term in self.extra_terms:
-                term.matvec_add(x, self.qx)
-        self._residual(A, x, kind, normal, extra, pos)
+            for t in rest:
+                t.matvec_add(x, self.qx)
+        self._residual(A, x, kind, normal, extra, pos, bool(fused), term)
         bb = self.scalars[BB]
         if bb == 0.0:
             return SolveReport(0, 0.0, True)
@@ -267,9 +284,9 @@ class PCGSolver:
             # Long solves are checked less often (a launch past convergence costs ~2 launches).
             chunk = min(max(CHECK_EVERY, it // 8), MAX_CHECK_EVERY, self.max_iterations - it)
             for _ in range(chunk):
-                for term in self.extra_terms:
-                    term.matvec_add(self.c, self.qx)
-                self._iterate(A, x, kind, normal, extra, pos)
+                for t in rest:
+                    t.matvec_add(self.c, self.qx)
+                self._iterate(A, x, kind, normal, extra, pos, bool(fused), term)
             flags = self.scalars.to_numpy()
             rr = flags[RR]
             it = int(flags[ITERS]) if flags[DONE] != 0.0 else it + chunk
