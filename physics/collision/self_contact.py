@@ -21,9 +21,20 @@ one table per kind). Three interactions use it:
 * **Crossing guard** (``after_step``). A particle whose signed distance to a nearby triangle's
   plane changes sign during the step while it passes inside the triangle (point and triangle
   interpolated linearly at the sign change) is put back on its side at distance d/2 and its
-  normal velocity relative to the triangle is removed.
-"""
+  normal velocity relative to the triangle is removed. "Nearby": triangles whose centroid at
+  the end of the step is within one cell of the particle's swept box (and at most
+  GUARD_REACH cells from its end position) and whose swept box (corners at the start and end
+  of the step) meets the particle's. Later passes re-test only what the previous pass moved:
+  a particle it moved against every nearby triangle, any other particle against the nearby
+  triangles with a moved corner (the others give the previous pass's answer: no crossing).
 
+Search ranges. Triangles are binned by their centroid at x; ``reach`` is the largest distance
+per axis from a centroid to its triangle's box (the swept box for the guard) in this build.
+The cell ranges above (±1 cell for the repulsion) are cut to the cells that can hold an
+accepted candidate: those overlapping x ± d (particle pairs), x ± (d + reach) (triangles, whose
+box grown by d must hold x) or the swept box ± reach (guard). Cells are visited in the same
+order, so the candidates and every sum are those of the uncut ranges.
+"""
 
 import time
 
@@ -33,10 +44,9 @@ import taichi as ti
 from physics.collision.diagnostics import CollisionStats
 from physics.collision.geometry import closest_point_triangle
 
-# Slots of the statistics field.
-S_PAIRS, S_TRIS, S_CROSSINGS, S_OVERFLOW = range(4)
 GUARD_PASSES = 3  # passes of the crossing guard per step
-GUARD_REACH = 2  # cells searched either side of a particle's motion box, at most
+GUARD_REACH = 2  # cells searched either side of a particle's end position, at most
+SLACK = 1e-9  # added to the reach against rounding at a range's edge [m]
 
 
 @ti.func
@@ -59,6 +69,18 @@ def _inside_tri(p, a, b, c, eps):
         u = w.cross(e2).dot(n) / nn
         ok = u >= -eps and v >= -eps and u + v <= 1.0 + eps
     return ok
+
+
+@ti.func
+def _unit_normal(a, b, c):
+    """(unit normal of abc, 1) or (zero vector, 0) for a degenerate triangle."""
+    n = (b - a).cross(c - a)
+    ln = n.norm()
+    ok = 0
+    if ln > 0.0:
+        n /= ln
+        ok = 1
+    return n, ok
 
 
 def seam_groups(model) -> np.ndarray:
@@ -124,7 +146,7 @@ class SelfContact:
             table *= 2
         self.table = table
         self.mask = table - 1
-        # Hashed grids: particles and triangle centroids.
+        # Hashed grids: particles, and triangles by centroid (with their box).
         self.p_key = ti.field(ti.i32, n)
         self.p_start = ti.field(ti.i32, table + 1)
         self.p_fill = ti.field(ti.i32, table)
@@ -134,7 +156,16 @@ class SelfContact:
         self.t_start = ti.field(ti.i32, table + 1)
         self.t_fill = ti.field(ti.i32, table)
         self.t_items = ti.field(ti.i32, m)
-        self.centroid = ti.Vector.field(3, float, m)
+        self.t_lo = ti.Vector.field(3, float, m)  # box of the triangle [m]
+        self.t_hi = ti.Vector.field(3, float, m)
+        self.reach = ti.Vector.field(3, float, ())  # centroid to box, largest per axis [m]
+        # Guard: unit normals at the start / end of the step, and what the last pass moved.
+        self.t_n0 = ti.Vector.field(3, float, m)
+        self.t_n1 = ti.Vector.field(3, float, m)
+        self.t_ok = ti.field(ti.i32, m)
+        self.t_moved = ti.field(ti.i32, m)
+        self.b_moved = ti.field(ti.i32, table)
+        self.p_moved = ti.field(ti.i32, n)
         # Neighbour lists (gather operator).
         self.nbr_count = ti.field(ti.i32, n)
         self.tri_contact = ti.field(ti.i32, n)
@@ -142,10 +173,14 @@ class SelfContact:
         self.nbr = ti.field(ti.i32, (n, self.K))
         self.nbr_u = ti.Vector.field(3, float, (n, self.K))
         self.nbr_w = ti.field(float, (n, self.K))
+        self.active = ti.field(ti.i32, n)  # particles with a non-empty list, ascending
+        self.active_count = ti.field(ti.i32, ())
         self.x_new = ti.Vector.field(3, float, n)
         self.v_new = ti.Vector.field(3, float, n)
-        self.stats = ti.field(ti.f64, 8)
         self.last_stats = CollisionStats()
+        self.pair_count = 0  # neighbour-list entries of the last assembly (both ends)
+        self.tri_contacts = 0
+        self._matvec_compiled = False
         self._assemble_seconds = 0.0
         self.group = ti.field(ti.i32, n)
         self.group.from_numpy(seam_groups(model))
@@ -155,55 +190,98 @@ class SelfContact:
     def _cell(self, p):
         return ti.floor(p / self.cell, ti.i32)
 
+    @ti.func
+    def _cell_range(self, c_lo, c_hi, lo, hi):
+        """(first cell, cells per axis, cell count) of the cells c_lo..c_hi (inclusive) that
+        overlap the box [lo, hi]."""
+        c0 = ti.max(c_lo, self._cell(lo))
+        ext = ti.max(ti.min(c_hi, self._cell(hi)) - c0 + 1, 0)
+        return c0, ext, ext[0] * ext[1] * ext[2]
+
+    @ti.func
+    def _bucket(self, k, c0, ext):
+        """Bucket of the k-th cell of a range (x fastest, z slowest)."""
+        c = c0 + ti.Vector([k % ext[0], (k // ext[0]) % ext[1], k // (ext[0] * ext[1])])
+        return _hash(c, self.mask)
+
     @ti.kernel
-    def _build(self, x: ti.template()):
+    def _build_particles(self, x: ti.template()):
         for b in range(self.table):
             self.p_fill[b] = 0
-            self.t_fill[b] = 0
         for i in range(self.n):
             h = _hash(self._cell(x[i]), self.mask)
             self.p_key[i] = h
             ti.atomic_add(self.p_fill[h], 1)
+        self._scatter(self.p_key, self.p_start, self.p_fill, self.p_items, self.n)
+
+    @ti.kernel
+    def _build_triangles(self, x: ti.template(), x_prev: ti.template(),
+                         swept: ti.template()):
+        """Triangle boxes (over x, or over x_prev and x when ``swept``), binned by centroid at
+        x; for the guard also the unit normals at both ends of the step."""
+        for b in range(self.table):
+            self.t_fill[b] = 0
+        self.reach[None] = ti.Vector.zero(float, 3)
         for t in range(self.tri_count):
             tri = self.model.triangles[t]
-            cen = (x[tri[0]] + x[tri[1]] + x[tri[2]]) / 3.0
-            self.centroid[t] = cen
+            a = x[tri[0]]
+            b = x[tri[1]]
+            c = x[tri[2]]
+            lo = ti.min(ti.min(a, b), c)
+            hi = ti.max(ti.max(a, b), c)
+            if ti.static(swept):
+                a0 = x_prev[tri[0]]
+                b0 = x_prev[tri[1]]
+                c0 = x_prev[tri[2]]
+                lo = ti.min(lo, ti.min(ti.min(a0, b0), c0))
+                hi = ti.max(hi, ti.max(ti.max(a0, b0), c0))
+                n0, ok0 = _unit_normal(a0, b0, c0)
+                n1, ok1 = _unit_normal(a, b, c)
+                self.t_n0[t] = n0
+                self.t_n1[t] = n1
+                self.t_ok[t] = ok0 * ok1
+            cen = (a + b + c) / 3.0
+            self.t_lo[t] = lo
+            self.t_hi[t] = hi
+            ti.atomic_max(self.reach[None], ti.max(hi - cen, cen - lo))  # order-independent
             h = _hash(self._cell(cen), self.mask)
             self.t_key[t] = h
             ti.atomic_add(self.t_fill[h], 1)
+        self._scatter(self.t_key, self.t_start, self.t_fill, self.t_items, self.tri_count)
+
+    @ti.func
+    def _scatter(self, key, start, fill, items, count):
+        """Counting sort of items by bucket: start = exclusive prefix of the counts in fill."""
         ti.loop_config(serialize=True)
         for b in range(self.table):
             if b == 0:
-                self.p_start[0] = 0
-                self.t_start[0] = 0
-            self.p_start[b + 1] = self.p_start[b] + self.p_fill[b]
-            self.t_start[b + 1] = self.t_start[b] + self.t_fill[b]
+                start[0] = 0
+            start[b + 1] = start[b] + fill[b]
         for b in range(self.table):
-            self.p_fill[b] = self.p_start[b]
-            self.t_fill[b] = self.t_start[b]
+            fill[b] = start[b]
         # Serial scatter: every cell lists its items in index order, so the neighbour lists and
         # the order forces are summed in are the same in every run (a parallel scatter's order
         # depends on thread timing, and float sums on their order).
         ti.loop_config(serialize=True)
-        for i in range(self.n):
-            slot = self.p_fill[self.p_key[i]]
-            self.p_fill[self.p_key[i]] = slot + 1
-            self.p_items[slot] = i
-        ti.loop_config(serialize=True)
-        for t in range(self.tri_count):
-            slot = self.t_fill[self.t_key[t]]
-            self.t_fill[self.t_key[t]] = slot + 1
-            self.t_items[slot] = t
+        for i in range(count):
+            slot = fill[key[i]]
+            fill[key[i]] = slot + 1
+            items[slot] = i
 
     @ti.func
     def _near_triangle(self, system, i, tri):
         """True when triangle ``tri`` has a corner that is i, in i's seam group, or shares an
-        interaction with i (such a triangle is i's own neighbourhood, not a collision)."""
+        interaction with i (such a triangle is i's own neighbourhood, not a collision).
+        Cheapest tests first (Taichi does not short-circuit ``and`` / ``or``)."""
+        gi = self.group[i]
         near = False
         for c in ti.static(range(3)):
-            j = tri[c]
-            if j == i or self.group[j] == self.group[i] or self._coupled(system, i, j):
+            if tri[c] == i or self.group[tri[c]] == gi:
                 near = True
+        for c in ti.static(range(3)):
+            if not near:
+                if self._coupled(system, i, tri[c]):
+                    near = True
         return near
 
     @ti.func
@@ -228,73 +306,76 @@ class SelfContact:
     @ti.kernel
     def _repulsion(self, x: ti.template(), v: ti.template(), system: ti.template(),
                    f: ti.template(), a_x: float, a_v: float, b_f: float, b_x: float,
-                   assemble: ti.template(), point_triangle: ti.template()):
+                   assemble: ti.template(), point_triangle: ti.template()) -> ti.types.vector(
+                       3, ti.i32):
         """Neighbour lists and forces. With ``assemble``: system.rhs += b_f F + b_x ∂F/∂x v,
-        diagonal += a_x ∂F/∂x + a_v ∂F/∂v (a_x = −h², a_v = −h); else f += F."""
-        for s in range(8):
-            self.stats[s] = 0.0
+        diagonal += a_x ∂F/∂x + a_v ∂F/∂v (a_x = −h², a_v = −h); else f += F.
+        Returns (neighbour-list entries, point–triangle contacts, overflowing pairs)."""
         d = self.min_distance
         k = self.k
         c = self.c
+        dd = ti.Vector([d, d, d])
+        reach = self.reach[None] + dd + SLACK
+        one = ti.Vector.one(ti.i32, 3)
         for i in range(self.n):
             xi = x[i]
             ci = self._cell(xi)
+            gi = self.group[i]
             cnt = 0
             overflow = 0
             force = ti.Vector.zero(float, 3)
             dxv = ti.Vector.zero(float, 3)
             diag = ti.Matrix.zero(float, 3, 3)
-            for dz, dy, dx in ti.ndrange((-1, 2), (-1, 2), (-1, 2)):
-                h = _hash(ci + ti.Vector([dx, dy, dz]), self.mask)
+            c0, ext, count = self._cell_range(ci - one, ci + one, xi - dd, xi + dd)
+            for kc in range(count):
+                h = self._bucket(kc, c0, ext)
                 for e in range(self.p_start[h], self.p_start[h + 1]):
                     j = self.p_items[e]
-                    if j != i:
-                        r_vec = xi - x[j]
-                        r = r_vec.norm()
-                        if (r < d and r > 1e-12 and self.group[i] != self.group[j]
-                                and not self._coupled(system, i, j)):
-                            dup = False
-                            for q in range(cnt):
-                                if self.nbr[i, q] == j:
-                                    dup = True
-                            if not dup:
-                                if cnt < self.K:
-                                    u = r_vec / r
-                                    uu = u.outer_product(u)
-                                    rel = v[i] - v[j]
-                                    force += k * (d - r) * u - c * rel.dot(u) * u
-                                    dxv += -k * (uu @ rel)
-                                    diag += -(a_x * k + a_v * c) * uu
-                                    self.nbr[i, cnt] = j
-                                    self.nbr_u[i, cnt] = u
-                                    self.nbr_w[i, cnt] = a_x * k + a_v * c
-                                    cnt += 1
-                                else:
-                                    overflow += 1
+                    r_vec = xi - x[j]
+                    r = r_vec.norm()
+                    if r < d and r > 1e-12 and j != i:
+                        if self.group[j] != gi:
+                            if not self._coupled(system, i, j):
+                                dup = False
+                                for q in range(cnt):
+                                    if self.nbr[i, q] == j:
+                                        dup = True
+                                if not dup:
+                                    if cnt < self.K:
+                                        u = r_vec / r
+                                        uu = u.outer_product(u)
+                                        rel = v[i] - v[j]
+                                        force += k * (d - r) * u - c * rel.dot(u) * u
+                                        dxv += -k * (uu @ rel)
+                                        diag += -(a_x * k + a_v * c) * uu
+                                        self.nbr[i, cnt] = j
+                                        self.nbr_u[i, cnt] = u
+                                        self.nbr_w[i, cnt] = a_x * k + a_v * c
+                                        cnt += 1
+                                    else:
+                                        overflow += 1
             # Point–triangle repulsion (one-sided, diagonal Jacobian).
             best = d
             best_n = ti.Vector.zero(float, 3)
             best_vt = ti.Vector.zero(float, 3)
-            for dz, dy, dx in ti.ndrange((-1, 2), (-1, 2), (-1, 2)):
-                h = _hash(ci + ti.Vector([dx, dy, dz]), self.mask)
-                t_end = self.t_start[h + 1] if ti.static(point_triangle) else self.t_start[h]
-                for e in range(self.t_start[h], t_end):
-                    t = self.t_items[e]
-                    tri = self.model.triangles[t]
-                    a = x[tri[0]]
-                    b = x[tri[1]]
-                    cc = x[tri[2]]
-                    lo = ti.min(ti.min(a, b), cc) - d
-                    hi = ti.max(ti.max(a, b), cc) + d
-                    near = (xi >= lo).all() and (xi <= hi).all()
-                    if near and not self._near_triangle(system, i, tri):
-                        cp, bary = closest_point_triangle(xi, a, b, cc)
-                        dist = (xi - cp).norm()
-                        if dist < best and dist > 1e-12:
-                            best = dist
-                            best_n = (xi - cp) / dist
-                            best_vt = (bary[0] * v[tri[0]] + bary[1] * v[tri[1]]
-                                       + bary[2] * v[tri[2]])
+            if ti.static(point_triangle):
+                c0, ext, count = self._cell_range(ci - one, ci + one, xi - reach, xi + reach)
+                for kc in range(count):
+                    h = self._bucket(kc, c0, ext)
+                    for e in range(self.t_start[h], self.t_start[h + 1]):
+                        t = self.t_items[e]
+                        if (xi >= self.t_lo[t] - dd).all() and (xi <= self.t_hi[t] + dd).all():
+                            tri = self.model.triangles[t]
+                            if tri[0] != i and tri[1] != i and tri[2] != i:
+                                cp, bary = closest_point_triangle(xi, x[tri[0]], x[tri[1]],
+                                                                  x[tri[2]])
+                                dist = (xi - cp).norm()
+                                if dist < best and dist > 1e-12:
+                                    if not self._near_triangle(system, i, tri):
+                                        best = dist
+                                        best_n = (xi - cp) / dist
+                                        best_vt = (bary[0] * v[tri[0]] + bary[1] * v[tri[1]]
+                                                   + bary[2] * v[tri[2]])
             if best < d:
                 u = best_n
                 uu = u.outer_product(u)
@@ -312,122 +393,148 @@ class SelfContact:
                 system.blocks[system.diag_slot[i]] += diag
             else:
                 f[i] += force
+        # Particles with a neighbour list, in index order (the gather visits only them).
+        self.active_count[None] = 0
+        totals = ti.Vector.zero(ti.i32, 3)
+        ti.loop_config(serialize=True)
         for i in range(self.n):
-            self.stats[S_PAIRS] += 0.5 * self.nbr_count[i]
-            self.stats[S_TRIS] += self.tri_contact[i]
-            self.stats[S_OVERFLOW] += self.overflow[i]
+            totals += ti.Vector([self.nbr_count[i], self.tri_contact[i], self.overflow[i]])
+            if self.nbr_count[i] > 0:
+                self.active[self.active_count[None]] = i
+                self.active_count[None] += 1
+        return totals
+
+    @ti.func
+    def row_gather(self, i, p):
+        """Row i of the couplings' product (off-diagonal −h² ∂F/∂x − h ∂F/∂v) p, a gather
+        over i's neighbour list (the PCG fuses it into its matrix-vector loop)."""
+        acc = ti.Vector.zero(float, 3)
+        for s in range(self.nbr_count[i]):
+            j = self.nbr[i, s]
+            u = self.nbr_u[i, s]
+            acc += self.nbr_w[i, s] * u.dot(p[j]) * u
+        return acc
 
     @ti.kernel
     def _matvec(self, p: ti.template(), q: ti.template()):
-        for i in range(self.n):
-            acc = ti.Vector.zero(float, 3)
-            for s in range(self.nbr_count[i]):
-                j = self.nbr[i, s]
-                u = self.nbr_u[i, s]
-                acc += self.nbr_w[i, s] * u.dot(p[j]) * u
-            q[i] += acc
+        for a in range(self.active_count[None]):
+            i = self.active[a]
+            q[i] += self.row_gather(i, p)
 
     def _coefficients(self, dt: float) -> None:
         self.k = float(self.stiffness) if self.stiffness is not None else self.mean_mass / dt ** 2
         self.c = float(self.damping) if self.damping is not None else self.mean_mass / dt
+
+    def _lists(self, state, system, f, a_x: float, a_v: float, b_f: float, b_x: float,
+               assemble: bool) -> None:
+        self._build_particles(state.x)
+        if self.point_triangle:
+            self._build_triangles(state.x, state.x, False)
+        totals = self._repulsion(state.x, state.v, system, f, a_x, a_v, b_f, b_x, assemble,
+                                 self.point_triangle)
+        self.pair_count = int(totals[0])
+        self.tri_contacts = int(totals[1])
 
     # -- implicit-term interface ------------------------------------------------------------------
     def assemble(self, state, system, dt: float) -> None:
         """Add h F + h² ∂F/∂x v to system.rhs and −h² ∂F/∂x − h ∂F/∂v to the diagonal."""
         t0 = time.perf_counter()
         self._coefficients(dt)
-        self._build(state.x)
-        self._repulsion(state.x, state.v, system, state.f, -dt * dt, -dt, dt, dt * dt, True,
-                        self.point_triangle)
+        self._lists(state, system, state.f, -dt * dt, -dt, dt, dt * dt, True)
         self._assemble_seconds = time.perf_counter() - t0
 
     def matvec_add(self, p, q) -> None:
-        """q += (off-diagonal part of −h² ∂F/∂x − h ∂F/∂v) p, a gather over neighbour lists."""
-        self._matvec(p, q)
+        """q += (off-diagonal part of −h² ∂F/∂x − h ∂F/∂v) p, a gather over neighbour lists
+        (no kernel launched while no pair is in contact: nbr_count is 0 everywhere)."""
+        if self.pair_count or not self._matvec_compiled:  # (compiled at the first call)
+            self._matvec(p, q)
+            self._matvec_compiled = True
 
     def accumulate_forces(self, state, f, dt: float) -> None:
         """f += F (explicit integrators) [N]."""
         t0 = time.perf_counter()
         self._coefficients(dt)
-        self._build(state.x)
-        self._repulsion(state.x, state.v, self.model.system, f, 0.0, 0.0, 0.0, 0.0, False,
-                        self.point_triangle)
+        self._lists(state, self.model.system, f, 0.0, 0.0, 0.0, 0.0, False)
         self._assemble_seconds = time.perf_counter() - t0
 
     # -- crossing guard (collider interface) ------------------------------------------------------
     @ti.kernel
     def _guard(self, x: ti.template(), x_prev: ti.template(), v: ti.template()) -> ti.i32:
+        """One pass: particles the last pass moved (p_moved = 1) are tested against every
+        triangle near them, the others only against triangles with a moved corner."""
+        for b in range(self.table):
+            self.b_moved[b] = 0
+        for t in range(self.tri_count):
+            tri = self.model.triangles[t]
+            moved = self.p_moved[tri[0]] | self.p_moved[tri[1]] | self.p_moved[tri[2]]
+            self.t_moved[t] = moved
+            if moved != 0:
+                self.b_moved[self.t_key[t]] = 1  # the same value from every writer
         found = 0
-        reach = ti.Vector([GUARD_REACH, GUARD_REACH, GUARD_REACH])
+        reach = self.reach[None] + SLACK
         for i in range(self.n):
             xi = x[i]
             pi = x_prev[i]
             out_x = xi
             out_v = v[i]
+            moved = 0
+            self_moved = self.p_moved[i]
             if self.model.inv_mass[i] > 0.0:
-                c0 = self._cell(ti.min(xi, pi)) - 1
-                c1 = self._cell(ti.max(xi, pi)) + 1
-                mid = self._cell(xi)
-                c0 = ti.max(c0, mid - reach)
-                c1 = ti.min(c1, mid + reach)
+                plo = ti.min(xi, pi)
+                phi = ti.max(xi, pi)
                 best_t = 2.0
                 best_n = ti.Vector.zero(float, 3)
                 best_s1 = 0.0
                 best_side = 1.0
-                best_vt = ti.Vector.zero(float, 3)
-                for cz in range(c0[2], c1[2] + 1):
-                    for cy in range(c0[1], c1[1] + 1):
-                        for cx in range(c0[0], c1[0] + 1):
-                            h = _hash(ti.Vector([cx, cy, cz]), self.mask)
-                            for e in range(self.t_start[h], self.t_start[h + 1]):
-                                t = self.t_items[e]
+                best_tri = -1
+                mid = self._cell(xi)
+                c0, ext, count = self._cell_range(
+                    ti.max(self._cell(plo) - 1, mid - GUARD_REACH),
+                    ti.min(self._cell(phi) + 1, mid + GUARD_REACH), plo - reach, phi + reach)
+                for kc in range(count):
+                    h = self._bucket(kc, c0, ext)
+                    if self_moved != 0 or self.b_moved[h] != 0:
+                        for e in range(self.t_start[h], self.t_start[h + 1]):
+                            t = self.t_items[e]
+                            if (self_moved != 0 or self.t_moved[t] != 0) and \
+                                    self.t_ok[t] != 0 and (phi >= self.t_lo[t]).all() and \
+                                    (plo <= self.t_hi[t]).all():
                                 tri = self.model.triangles[t]
                                 a0 = x_prev[tri[0]]
-                                b0 = x_prev[tri[1]]
-                                c0p = x_prev[tri[2]]
                                 a1 = x[tri[0]]
-                                b1 = x[tri[1]]
-                                c1p = x[tri[2]]
-                                lo = ti.min(ti.min(ti.min(a0, b0), ti.min(c0p, a1)),
-                                            ti.min(b1, c1p))
-                                hi = ti.max(ti.max(ti.max(a0, b0), ti.max(c0p, a1)),
-                                            ti.max(b1, c1p))
-                                swept = ((ti.max(xi, pi) >= lo).all()
-                                         and (ti.min(xi, pi) <= hi).all())
-                                if swept and not self._near_triangle(self.model.system, i,
-                                                                     tri):
-                                    n0 = (b0 - a0).cross(c0p - a0)
-                                    n1 = (b1 - a1).cross(c1p - a1)
-                                    l0 = n0.norm()
-                                    l1 = n1.norm()
-                                    if l0 > 0.0 and l1 > 0.0:
-                                        n0 /= l0
-                                        n1 /= l1
-                                        s0 = (pi - a0).dot(n0)
-                                        s1 = (xi - a1).dot(n1)
-                                        if s0 * s1 < 0.0 or (s1 == 0.0 and s0 != 0.0):
-                                            tt = s0 / (s0 - s1)
-                                            pt = pi + tt * (xi - pi)
-                                            at = a0 + tt * (a1 - a0)
-                                            bt = b0 + tt * (b1 - b0)
-                                            ct = c0p + tt * (c1p - c0p)
-                                            if _inside_tri(pt, at, bt, ct, 1e-6) and tt < best_t:
+                                n0 = self.t_n0[t]
+                                n1 = self.t_n1[t]
+                                s0 = (pi - a0).dot(n0)
+                                s1 = (xi - a1).dot(n1)
+                                if s0 * s1 < 0.0 or (s1 == 0.0 and s0 != 0.0):
+                                    tt = s0 / (s0 - s1)
+                                    if tt < best_t:
+                                        pt = pi + tt * (xi - pi)
+                                        b0 = x_prev[tri[1]]
+                                        c0p = x_prev[tri[2]]
+                                        at = a0 + tt * (a1 - a0)
+                                        bt = b0 + tt * (x[tri[1]] - b0)
+                                        ct = c0p + tt * (x[tri[2]] - c0p)
+                                        if _inside_tri(pt, at, bt, ct, 1e-6):
+                                            if not self._near_triangle(self.model.system, i,
+                                                                       tri):
                                                 best_t = tt
                                                 best_n = n1
                                                 best_s1 = s1
                                                 best_side = 1.0 if s0 > 0.0 else -1.0
-                                                _, bary = closest_point_triangle(xi, a1, b1,
-                                                                                 c1p)
-                                                best_vt = (bary[0] * v[tri[0]]
-                                                           + bary[1] * v[tri[1]]
-                                                           + bary[2] * v[tri[2]])
+                                                best_tri = t
                 if best_t <= 1.0:
                     found += 1
+                    moved = 1
+                    tri = self.model.triangles[best_tri]
+                    _, bary = closest_point_triangle(xi, x[tri[0]], x[tri[1]], x[tri[2]])
+                    best_vt = bary[0] * v[tri[0]] + bary[1] * v[tri[1]] + bary[2] * v[tri[2]]
                     out_x = xi + (best_side * 0.5 * self.min_distance - best_s1) * best_n
                     rel = out_v - best_vt
                     out_v = out_v - rel.dot(best_n) * best_n
             self.x_new[i] = out_x
             self.v_new[i] = out_v
+            self.p_moved[i] = moved
         for i in range(self.n):
             x[i] = self.x_new[i]
             v[i] = self.v_new[i]
@@ -440,13 +547,13 @@ class SelfContact:
         """Crossing guard: up to GUARD_PASSES passes over the particles."""
         t0 = time.perf_counter()
         crossings = 0
+        self.p_moved.fill(1)  # the first pass tests everything
         for _ in range(GUARD_PASSES):
-            self._build(state.x)
+            self._build_triangles(state.x, state.x_prev, True)
             found = self._guard(state.x, state.x_prev, state.v)
             crossings += found
             if found == 0:
                 break
-        s = self.stats.to_numpy()
         self.last_stats = CollisionStats(
-            crossings=crossings, self_contacts=int(s[S_PAIRS] + s[S_TRIS]),
+            crossings=crossings, self_contacts=self.pair_count // 2 + self.tri_contacts,
             seconds=time.perf_counter() - t0 + self._assemble_seconds)
