@@ -11,8 +11,9 @@ jumpsuit's legs, longer than a 168 cm body's, may rest on it, never below it).
 By default (CI) each garment runs once, on a body it is cut for (GarmentCode's average body
 has a 84 cm waist): the pencil dress on the women-38 mannequin, the shirt on the male mesh,
 the hoody on the men-50 mannequin, the jumpsuit, the slowest, on the female mesh, so both
-mannequins and both meshes are covered. ``DRAPESIM_FULL=1`` runs all sixteen combinations. On the male mesh its
-sleeves start swept along the forward-reaching arms (flat, they started 34 cm from them).
+mannequins and both meshes are covered. ``DRAPESIM_FULL=1`` runs all sixteen combinations.
+On the male mesh the jumpsuit's sleeves start swept along the forward-reaching arms (flat,
+they started 34 cm from them).
 
 The jumpsuit is cut for a slimmer body than men-50: its trouser ring is 3.8 % shorter than
 men-50's waist (the fit report says so, checked without simulation below), more than cotton
