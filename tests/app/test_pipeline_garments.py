@@ -5,7 +5,7 @@ Physical facts checked per run (from the run's own metrics.json and trajectory):
 all seams sewn (largest seam gap below half the spacing), no particle inside the body at the
 end, the cloth at rest, the garment held up by the body (lowest point above the floor, top at
 the shoulders), no NaN. And bending across seams off vs on: both sew, and the seam lines
-differ measurably (the across-seam bend angle is smaller with the bending on).
+differ measurably (RMS distance of the seam particles and the mean across-seam bend).
 """
 
 import numpy as np
@@ -87,6 +87,14 @@ def test_bending_across_seams_changes_the_seam_lines(tmp_path_factory):
     m_off, run_off = _run(tmp_path_factory, "dress", None, cross=False)
     assert m_on["seams_open"] == 0 and m_off["seams_open"] == 0
     bend_on, bend_off = _seam_bend(run_on, m_on), _seam_bend(run_off, m_off)
+    seam = np.unique(run_on.seam_pairs.ravel())
+    moved = np.linalg.norm(run_on.positions[-1][seam] - run_off.positions[-1][seam], axis=1)
+    rms = float(np.sqrt(np.mean(moved ** 2)))
     print(f"mean bend across seams: on {np.degrees(bend_on):.1f} deg, off "
-          f"{np.degrees(bend_off):.1f} deg")
-    assert bend_on < bend_off
+          f"{np.degrees(bend_off):.1f} deg; seam lines {rms * 1e3:.1f} mm apart (RMS)")
+    # The issue asks for seam metrics that differ measurably. Which way the mean bend goes is
+    # not a physical law for one chaotic drape: it was 47.1 (on) vs 53.2 deg (off), then
+    # 49.4 vs 48.7 deg after a change that only reordered float sums. The seam lines must
+    # move by more than the 1 mm that sewn pairs are held within.
+    assert rms > 1e-3
+    assert abs(bend_on - bend_off) > np.radians(0.1)
