@@ -193,6 +193,10 @@ def floor_mesh(center_xz: tuple[float, float], *, half_size: float = FLOOR_HALF_
     return (corners.reshape(-1, 3).astype(np.float32), tris,
             np.repeat(tone, 4, axis=0))
 
+#: The mannequin is drawn this far inside its surface (only in pictures; collisions use the
+#: real one) [m].
+BODY_INSET = 0.005
+
 
 class SceneRenderer:
     """Draws a garment over a mannequin and a floor, with GGUI, into BGR frames.
@@ -256,8 +260,12 @@ class SceneRenderer:
             self._make_floor((0.0, 0.0))
             return
         v = np.asarray(body.vertices, dtype=np.float64)
+        n = np.asarray(body.vertex_normals, dtype=np.float64)
         self._body = MeshBuffers()
-        self._body.upload(v, np.asarray(body.faces), normals=np.asarray(body.vertex_normals))
+        # Drawn BODY_INSET inside its surface: cloth resting on the body lies a thickness off it
+        # at its particles, but its flat triangles cut the curved body between them (by
+        # L²/8R: 2 mm for 3 cm triangles over the bust), which showed as grey holes.
+        self._body.upload(v - BODY_INSET * n, np.asarray(body.faces), normals=n)
         lo, hi = v.min(0), v.max(0)
         self._make_floor((0.5 * (lo[0] + hi[0]), 0.5 * (lo[2] + hi[2])))
         self.frame_bounds(lo, hi)
