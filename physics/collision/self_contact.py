@@ -173,14 +173,11 @@ class SelfContact:
         self.nbr = ti.field(ti.i32, (n, self.K))
         self.nbr_u = ti.Vector.field(3, float, (n, self.K))
         self.nbr_w = ti.field(float, (n, self.K))
-        self.active = ti.field(ti.i32, n)  # particles with a non-empty list, ascending
-        self.active_count = ti.field(ti.i32, ())
         self.x_new = ti.Vector.field(3, float, n)
         self.v_new = ti.Vector.field(3, float, n)
         self.last_stats = CollisionStats()
         self.pair_count = 0  # neighbour-list entries of the last assembly (both ends)
         self.tri_contacts = 0
-        self._matvec_compiled = False
         self._assemble_seconds = 0.0
         self.group = ti.field(ti.i32, n)
         self.group.from_numpy(seam_groups(model))
@@ -393,15 +390,10 @@ class SelfContact:
                 system.blocks[system.diag_slot[i]] += diag
             else:
                 f[i] += force
-        # Particles with a neighbour list, in index order (the gather visits only them).
-        self.active_count[None] = 0
         totals = ti.Vector.zero(ti.i32, 3)
         ti.loop_config(serialize=True)
         for i in range(self.n):
             totals += ti.Vector([self.nbr_count[i], self.tri_contact[i], self.overflow[i]])
-            if self.nbr_count[i] > 0:
-                self.active[self.active_count[None]] = i
-                self.active_count[None] += 1
         return totals
 
     @ti.func
@@ -417,8 +409,7 @@ class SelfContact:
 
     @ti.kernel
     def _matvec(self, p: ti.template(), q: ti.template()):
-        for a in range(self.active_count[None]):
-            i = self.active[a]
+        for i in range(self.n):
             q[i] += self.row_gather(i, p)
 
     def _coefficients(self, dt: float) -> None:
@@ -445,10 +436,10 @@ class SelfContact:
 
     def matvec_add(self, p, q) -> None:
         """q += (off-diagonal part of −h² ∂F/∂x − h ∂F/∂v) p, a gather over neighbour lists
-        (no kernel launched while no pair is in contact: nbr_count is 0 everywhere)."""
-        if self.pair_count or not self._matvec_compiled:  # (compiled at the first call)
+        (nothing to add while no pair is in contact). The PCG uses :meth:`row_gather`
+        inside its own loop instead."""
+        if self.pair_count:
             self._matvec(p, q)
-            self._matvec_compiled = True
 
     def accumulate_forces(self, state, f, dt: float) -> None:
         """f += F (explicit integrators) [N]."""
