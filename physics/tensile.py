@@ -3,14 +3,22 @@
 Tension per unit width T(ε) [N/m] as a function of the engineering strain ε = l/l0 − 1 along
 the warp or the weft:
 
-    ε ≥ 0:  T(ε) = F_m · [(1 − α)(ε/EMT)^n + α·ε/EMT]
-    ε < 0:  T(ε) = α · F_m · ε/EMT             (compression: the cloth buckles, small and linear)
+    0 ≤ ε ≤ EMT:  T(ε) = F_m · [(1 − α)(ε/EMT)^n + α·ε/EMT]
+    ε > EMT:      T(ε) = F_m + K_m·(ε − EMT),  K_m = (F_m/EMT)·[(1 − α)·n + α]
+    ε < 0:        T(ε) = α · F_m · ε/EMT       (compression: the cloth buckles, small and linear)
 
-    dT/dε (ε ≥ 0) = (F_m/EMT) · [(1 − α)·n·(ε/EMT)^(n−1) + α]
+    dT/dε (0 ≤ ε ≤ EMT) = (F_m/EMT) · [(1 − α)·n·(ε/EMT)^(n−1) + α];  K_m beyond EMT
     dT/dε (ε < 0) = α · F_m/EMT
 
-    W(ε) = ∫0^ε T dε' = F_m·EMT·[(1 − α)(ε/EMT)^(n+1)/(n+1) + α(ε/EMT)²/2]   (ε ≥ 0)
+    W(ε) = ∫0^ε T dε' = F_m·EMT·[(1 − α)(ε/EMT)^(n+1)/(n+1) + α(ε/EMT)²/2]   (0 ≤ ε ≤ EMT)
+                      = W(EMT) + F_m·(ε − EMT) + K_m·(ε − EMT)²/2             (ε > EMT)
                       = α·F_m·ε²/(2·EMT)                                      (ε < 0)
+
+Beyond EMT the KES-FB1 test measures nothing (it stops at F_m); the law continues with its
+tangent at EMT (T and dT/dε continuous) rather than the power law, whose extrapolation grows
+as ε^n: a thread caught and stretched to 10 × EMT in a collision (seen: 57 % in silk, n = 2.8)
+would pull with 1,100 × F_m, the implicit solve's linearisation overshot and the drape blew up.
+A jammed weave then stretches its yarns, which are close to linear.
 
 with F_m the KES-FB1 maximum load (500 gf/cm = 490.33 N/m) and EMT the strain reached at it,
 so that T(EMT) = F_m, and the tensile energy W(EMT) = WT = LT·F_m·EMT/2. Solving the last
@@ -135,6 +143,11 @@ class TensileLaw:
         return float(self.tangent(0.0))
 
     @property
+    def limit_stiffness(self) -> float:
+        """K_m = dT/dε at EMT [N/m], the slope the law keeps beyond EMT."""
+        return (self.fm / self.emt) * ((1.0 - self.alpha) * self.exponent + self.alpha)
+
+    @property
     def secant_stiffness(self) -> float:
         """T(EMT)/EMT = F_m/EMT [N/m]."""
         return self.fm / self.emt
@@ -143,15 +156,16 @@ class TensileLaw:
         """T(ε) [N/m] for strain ε (fraction), elementwise."""
         eps = np.asarray(strain, dtype=float)
         x = eps / self.emt
-        xp = np.maximum(x, 0.0)
-        t = self.fm * ((1.0 - self.alpha) * xp**self.exponent + self.alpha * x)
+        xp = np.clip(x, 0.0, 1.0)
+        t = self.fm * ((1.0 - self.alpha) * xp**self.exponent + self.alpha * np.minimum(x, 1.0))
+        t = t + self.limit_stiffness * np.maximum(eps - self.emt, 0.0)
         return float(t) if t.ndim == 0 else t
 
     def tangent(self, strain: float | np.ndarray) -> float | np.ndarray:
         """dT/dε [N/m] for strain ε (fraction), elementwise (right-hand value at ε = 0)."""
         eps = np.asarray(strain, dtype=float)
         x = eps / self.emt
-        xp = np.maximum(x, 0.0)
+        xp = np.clip(x, 0.0, 1.0)
         nonlinear = (1.0 - self.alpha) * self.exponent * xp ** (self.exponent - 1.0)
         if self.exponent == 1.0:
             nonlinear = np.where(x >= 0.0, nonlinear, 0.0)
@@ -162,9 +176,12 @@ class TensileLaw:
         """W(ε) = ∫0^ε T dε' [J/m²] for strain ε (fraction), elementwise; ≥ 0 for all ε."""
         eps = np.asarray(strain, dtype=float)
         x = eps / self.emt
-        xp = np.maximum(x, 0.0)
+        xc = np.minimum(x, 1.0)
+        xp = np.clip(x, 0.0, 1.0)
         n = self.exponent
         w = self.fm * self.emt * (
-            (1.0 - self.alpha) * xp ** (n + 1.0) / (n + 1.0) + 0.5 * self.alpha * x**2
+            (1.0 - self.alpha) * xp ** (n + 1.0) / (n + 1.0) + 0.5 * self.alpha * xc**2
         )
+        beyond = np.maximum(eps - self.emt, 0.0)
+        w = w + self.fm * beyond + 0.5 * self.limit_stiffness * beyond**2
         return float(w) if w.ndim == 0 else w

@@ -1,8 +1,9 @@
 """The tensile law of a thread in Taichi: tension per unit width T(ε) [N/m] and dT/dε.
 
-Same formulas as :class:`physics.tensile.TensileLaw` (numpy): for ε ≥ 0
-T = F_m[(1 − α)(ε/EMT)^n + α ε/EMT]; for ε < 0 (compression, the cloth buckles)
-T = α F_m ε/EMT. ``law`` = (F_m [N/m], EMT [-], n [-], α [-]).
+Same formulas as :class:`physics.tensile.TensileLaw` (numpy): for 0 ≤ ε ≤ EMT
+T = F_m[(1 − α)(ε/EMT)^n + α ε/EMT]; beyond EMT (past the measured range) the tangent at EMT
+continues linearly, T = F_m + K_m (ε − EMT) with K_m = F_m[(1 − α)n + α]/EMT; for ε < 0
+(compression, the cloth buckles) T = α F_m ε/EMT. ``law`` = (F_m [N/m], EMT [-], n [-], α [-]).
 """
 
 import taichi as ti
@@ -17,7 +18,10 @@ def tension_and_tangent(strain, law):
     alpha = law[3]
     t = alpha * fm * strain / emt
     k = alpha * fm / emt
-    if strain > 0.0:
+    if strain > emt:
+        k = fm * ((1.0 - alpha) * n + alpha) / emt
+        t = fm + k * (strain - emt)
+    elif strain > 0.0:
         r = strain / emt
         p = ti.pow(r, n - 1.0)
         t += fm * (1.0 - alpha) * p * r
