@@ -27,6 +27,11 @@ one table per kind). Three interactions use it:
   of the step) meets the particle's. Later passes re-test only what the previous pass moved:
   a particle it moved against every nearby triangle, any other particle against the nearby
   triangles with a moved corner (the others give the previous pass's answer: no crossing).
+* **Tangles.** A particle the guard has put back in each of the last GUARD_RELEASE_STEPS
+  steps is on the wrong side of the cloth: an earlier tangle, which the cloth's own forces
+  pull it out of, through the triangle, every step (seen: a trouser leg's particle put back
+  by 22 mm, with 1.2 m/s removed, in 75 steps in a row, the leg jittering and never at rest).
+  Its next step is left unguarded, so it crosses back, and its count starts again.
 
 Search ranges. Triangles are binned by their centroid at x; ``reach`` is the largest distance
 per axis from a centroid to its triangle's box (the swept box for the guard) in this build.
@@ -47,6 +52,13 @@ from physics.collision.geometry import closest_point_triangle
 GUARD_PASSES = 3  # passes of the crossing guard per step
 GUARD_REACH = 2  # cells searched either side of a particle's end position, at most
 SLACK = 1e-9  # added to the reach against rounding at a range's edge [m]
+#: Coordinates are clamped to ±CELL_LIMIT [m] (and NaN read as 0) before they are binned: a
+#: particle flung far away (or to NaN) inside a step that the pipeline will reject must not
+#: turn into a cell index that overflows int32, whose wrapped range made the crossing guard
+#: loop for ever (seen at the start of a drape).
+CELL_LIMIT = 1e4
+#: Consecutive guarded steps after which a particle is let through once (see Tangles).
+GUARD_RELEASE_STEPS = 30
 
 
 @ti.func
@@ -166,6 +178,8 @@ class SelfContact:
         self.t_moved = ti.field(ti.i32, m)
         self.b_moved = ti.field(ti.i32, table)
         self.p_moved = ti.field(ti.i32, n)
+        self.guarded = ti.field(ti.i32, n)  # put back by the guard in this step
+        self.stuck = ti.field(ti.i32, n)  # ... in this many steps in a row
         # Neighbour lists (gather operator).
         self.nbr_count = ti.field(ti.i32, n)
         self.tri_contact = ti.field(ti.i32, n)
@@ -185,7 +199,8 @@ class SelfContact:
     # -- hashed grids -------------------------------------------------------------------------
     @ti.func
     def _cell(self, p):
-        return ti.floor(p / self.cell, ti.i32)
+        q = ti.select(p == p, p, 0.0)  # NaN → 0
+        return ti.floor(ti.math.clamp(q, -CELL_LIMIT, CELL_LIMIT) / self.cell, ti.i32)
 
     @ti.func
     def _cell_range(self, c_lo, c_hi, lo, hi):
@@ -470,7 +485,7 @@ class SelfContact:
             out_v = v[i]
             moved = 0
             self_moved = self.p_moved[i]
-            if self.model.inv_mass[i] > 0.0:
+            if self.model.inv_mass[i] > 0.0 and self.stuck[i] < GUARD_RELEASE_STEPS:
                 plo = ti.min(xi, pi)
                 phi = ti.max(xi, pi)
                 best_t = 2.0
@@ -517,6 +532,7 @@ class SelfContact:
                 if best_t <= 1.0:
                     found += 1
                     moved = 1
+                    self.guarded[i] = 1
                     tri = self.model.triangles[best_tri]
                     _, bary = closest_point_triangle(xi, x[tri[0]], x[tri[1]], x[tri[2]])
                     best_vt = bary[0] * v[tri[0]] + bary[1] * v[tri[1]] + bary[2] * v[tri[2]]
@@ -534,6 +550,12 @@ class SelfContact:
     def before_step(self, state, dt: float) -> None:
         """Nothing: the repulsion is part of the solve (``assemble``)."""
 
+    @ti.kernel
+    def _count_guarded(self):
+        for i in range(self.n):
+            self.stuck[i] = self.stuck[i] + 1 if self.guarded[i] != 0 else 0
+            self.guarded[i] = 0
+
     def after_step(self, state, dt: float) -> None:
         """Crossing guard: up to GUARD_PASSES passes over the particles."""
         t0 = time.perf_counter()
@@ -545,6 +567,7 @@ class SelfContact:
             crossings += found
             if found == 0:
                 break
+        self._count_guarded()
         self.last_stats = CollisionStats(
             crossings=crossings, self_contacts=self.pair_count // 2 + self.tri_contacts,
             seconds=time.perf_counter() - t0 + self._assemble_seconds)

@@ -75,3 +75,39 @@ def test_guard_puts_a_crossing_particle_back():
     assert guard.last_stats.crossings >= 4
     assert cloth_crossings(x0, x2, model.triangles_np) == 0
     assert np.all(x2[25:, 1] > 0.0)  # the small panel is back above the big one
+
+
+def test_guard_lets_a_tangled_particle_through_after_it_holds_it_for_a_while():
+    """A particle pushed through the same triangle step after step (what a tangle's elastic
+    pull does) is put back GUARD_RELEASE_STEPS times in a row, then let through once; a
+    particle the guard holds only now and then is never let through."""
+    from physics.collision import SelfContact
+    from physics.collision.self_contact import GUARD_RELEASE_STEPS
+
+    b = ClothBuilder(TEST_MATERIAL)
+    rest = rectangle_grid(0.2, 0.2, 5, 5)
+    b.add_grid(rest, np.stack([rest[:, 0], np.zeros(25), rest[:, 1]], 1), (5, 5))
+    small = rectangle_grid(0.05, 0.05, 2, 2) + [0.062, 0.071]
+    b.add_grid(small, np.stack([small[:, 0], np.full(4, 0.01), small[:, 1]], 1), (2, 2))
+    model = b.finalize()
+    state = model.state()
+    x0 = model.initial_positions.copy()
+    guard = SelfContact(model, min_distance=0.004)
+
+    def push_through() -> float:
+        x1 = x0.copy()
+        x1[25:, 1] = -0.01
+        state.x_prev.from_numpy(x0)
+        state.x.from_numpy(x1)
+        guard.after_step(state, 1 / 60)
+        return float(state.x.to_numpy()[25:, 1].min())
+
+    held = [push_through() > 0.0 for _ in range(GUARD_RELEASE_STEPS)]
+    assert all(held)  # put back every time so far
+    assert push_through() < 0.0  # let through once
+    assert push_through() > 0.0  # and guarded again from then on
+    for _ in range(3 * GUARD_RELEASE_STEPS):  # held every other step: never let through
+        state.x_prev.from_numpy(x0)
+        state.x.from_numpy(x0)
+        guard.after_step(state, 1 / 60)
+        assert push_through() > 0.0
