@@ -10,8 +10,9 @@
    at ``stages.sew_max_s`` (a failure, naming the open seams).
 2. **drape** — gravity on, the fabric's own friction on the body, until the cloth is at rest:
    over the last ``settle_hold_s`` every particle but the fastest 0.5 % moved less than
-   ``settle_speed`` × that time (:meth:`GarmentSimulation.shape_speed`), and the kinetic
-   energy per kilogram is below ``settle_energy``; or at ``stages.drape_max_s``.
+   ``settle_speed`` × that time (:meth:`GarmentSimulation.shape_speed`), the kinetic
+   energy per kilogram is below ``settle_energy`` and no zipped seam is still closing (a
+   few particles pulled shut are among those 0.5 %); or at ``stages.drape_max_s``.
 
 The body stands on the floor (y = 0), which the cloth collides with too: a garment that slips
 off the body ends on the floor, not below it.
@@ -163,6 +164,7 @@ class GarmentSimulation:
         self.lifted = 0
         self.max_depth = 0.0
         self.zipped = 0
+        self._closing = False
         self._progress_time = 0.0
         self._progress_open = None
         self.control.set_gravity(False)
@@ -296,6 +298,10 @@ class GarmentSimulation:
             max_depth=float(stats.max_depth), lifted=int(lifted),
             wall_s=time.perf_counter() - t0)
         self.frame += 1
+        # A zipped seam still closing (its gap shrank this frame by more than a tenth of the
+        # zip speed): the garment is not at rest yet, however few particles move.
+        self._closing = (self.open_pairs > 0 and gap_before[1] - self.max_gap
+                         > 0.1 * self.setup.scene.stages.zip_speed * self.frame_dt)
         self._next_stage(ke, rest_speed)
         return report
 
@@ -315,7 +321,7 @@ class GarmentSimulation:
             return
         drape = self.stages[DRAPE]
         at_rest = (speed is not None and speed < st.settle_speed
-                   and ke < st.settle_energy * self.total_mass)
+                   and ke < st.settle_energy * self.total_mass and not self._closing)
         if at_rest and t - drape.start_time >= MIN_DRAPE_S + st.settle_hold_s - 1e-9:
             if not self.settled:
                 self.settled = True
