@@ -6,7 +6,9 @@
   wall time (``start_to_settled_wall_s``) includes it.
 * ``viewer``: the viewer's loop without drawing (``LiveGarment.advance`` plus the vertex and
   colour read-back it does per displayed frame) for ``VIEWER_FRAMES`` frames after one warm-up
-  frame; ``frames_per_wall_s`` is the frame rate the viewer could show.
+  frame, at the viewer's quality (``--quality``, app.pipeline.live.apply_quality: "live" by
+  default, as ``drapesim view`` runs); ``frames_per_wall_s`` is the frame rate the viewer
+  could show.
 """
 
 from __future__ import annotations
@@ -35,7 +37,12 @@ def _setup(scene_name: str, options: BenchOptions):
         scene.simulation.spacing = options.spacing
     if options.preconditioner is not None:
         scene.simulation.cg_preconditioner = options.preconditioner
-    return prepare(scene.validate())
+    scene = scene.validate()
+    if scene_name == "viewer":
+        from app.pipeline.live import apply_quality
+
+        apply_quality(scene, options.quality)
+    return prepare(scene)
 
 
 def _counts(setup) -> tuple[int, int]:
@@ -101,7 +108,9 @@ def viewer(options: BenchOptions) -> BenchResult:
     particles, triangles = _counts(setup)
     sim = live.sim
     extra = {"frames_per_wall_s": sorted(rates)[len(rates) // 2], "frames": VIEWER_FRAMES,
-             "stage": sim.stage, "spacing_m": setup.scene.simulation.spacing}
+             "stage": sim.stage, "spacing_m": setup.scene.simulation.spacing,
+             "quality": options.quality,
+             "cg_tolerance": setup.scene.simulation.cg_tolerance}
     return summarize_runs("viewer", runs, particles=particles, triangles=triangles,
                           dt=sim.dt, substeps=sim.steps_per_frame, compile_s=compile_s,
                           extra=extra, simulated_s=VIEWER_FRAMES * sim.frame_dt)

@@ -24,6 +24,8 @@ class BenchOptions:
     force_tolerance : CG stop on the residual force per particle as a fraction of its weight
         (physics ImplicitEuler ``force_tolerance``; 0: the relative tolerance alone, default)
     preconditioner : CG preconditioner (physics.linalg.pcg.PRECONDITIONERS; None: default)
+    quality : the viewer scene's quality (app.pipeline.live.QUALITIES: "live", the viewer's
+        default, or "full", the offline settings)
     """
 
     n: int | None = None
@@ -32,6 +34,7 @@ class BenchOptions:
     repeat: int = 1
     force_tolerance: float = 0.0
     preconditioner: str | None = None
+    quality: str = "live"
 
 
 @dataclass

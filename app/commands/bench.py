@@ -45,6 +45,9 @@ def register(sub) -> None:
     p.add_argument("--threads", default="one", choices=("one", "all"),
                    help="CPU threads: one (default, as drapesim simulate runs: deterministic) "
                         "or all cores")
+    p.add_argument("--quality", default="live", choices=("live", "full"),
+                   help="viewer: the viewer's quality (default live: one step per frame, "
+                        "1 %% CG residual; full: as drapesim simulate)")
     p.add_argument("--json", default=None, help="write the figures to this JSON file")
     p.set_defaults(func=run)
 
@@ -59,7 +62,7 @@ def run(args) -> int:
     init_taichi(args.arch, precision=args.precision, deterministic=args.threads == "one")
     options = BenchOptions(n=args.n, spacing=args.spacing, substeps=args.substeps,
                            repeat=args.repeat, force_tolerance=args.force_tolerance,
-                           preconditioner=args.preconditioner)
+                           preconditioner=args.preconditioner, quality=args.quality)
     result = run_scene(args.scene, options)
     result.extra["arch"] = args.arch
     result.extra["precision"] = args.precision

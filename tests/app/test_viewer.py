@@ -131,3 +131,31 @@ def test_drapesim_view_sews_a_dress_live_for_100_frames(tmp_path):
     line = proc.stdout.strip().splitlines()[-1]
     assert line.startswith("viewer: 100 frames") and "fps" in line
     print(line)
+
+
+def test_live_quality_sews_and_drapes_like_the_offline_run():
+    """The viewer's live quality (one solver step per frame, 1 % CG residual) is a coarser
+    solve, not different physics: the dress still sews every seam, ends with no particle
+    inside the body and comes to rest; ``full`` leaves the offline settings alone."""
+    from app.pipeline import GarmentSimulation, prepare
+    from app.pipeline.live import LIVE_CG_TOLERANCE, apply_quality
+    from app.scene import Scene
+
+    full = apply_quality(Scene().validate(), "full")
+    assert full.simulation.dt == Scene().simulation.dt
+    kept = apply_quality(Scene().validate(), "live", keep_dt=True)
+    assert kept.simulation.dt == Scene().simulation.dt
+    scene = Scene()
+    scene.simulation.spacing = 0.06
+    scene = apply_quality(scene.validate(), "live")
+    assert scene.simulation.cg_tolerance == LIVE_CG_TOLERANCE
+    sim = GarmentSimulation(prepare(scene))
+    assert sim.steps_per_frame == 1
+    while not sim.done:
+        sim.advance()
+    inside, _ = sim.inside_body()
+    print(f"live quality: open pairs {sim.open_pairs}, gap {sim.max_gap * 1e3:.1f} mm, "
+          f"settled at {sim.settle_time}, inside {inside}")
+    assert sim.open_pairs == 0
+    assert sim.settled
+    assert inside == 0
