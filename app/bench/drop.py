@@ -26,6 +26,10 @@ DEFAULT_N = 64
 DEFAULT_SUBSTEPS = 2
 WARMUP_STEPS = 2  # compile every kernel; the cloth is still in free fall far above the sphere
 ON_SPHERE_GAP = 5e-3  # the particle over the sphere's top rests within this of it [m]
+#: CG preconditioner of the scene (physics.linalg.pcg): "two-level", as the garment pipeline.
+#: Block Jacobi (the physics default) reaches the 10⁻⁵ residual only within its 500-iteration
+#: cap in a few steps after the impact at N = 64; two-level converges in 95.5 (median).
+DEFAULT_PRECONDITIONER = "two-level"
 
 
 def drop_positions(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -52,8 +56,8 @@ def build_drop(n: int, *, force_tolerance: float = 0.0, preconditioner: str | No
     rest, pos = drop_positions(n)
     builder.add_grid(rest, pos, (n, n))
     model = builder.finalize()
-    options = {"preconditioner": preconditioner} if preconditioner else {}
-    integ = make_integrator("implicit", model, force_tolerance=force_tolerance, **options)
+    integ = make_integrator("implicit", model, force_tolerance=force_tolerance,
+                            preconditioner=preconditioner or DEFAULT_PRECONDITIONER)
     colliders = make_colliders(model, [
         {"kind": "sphere", "center": SPHERE_CENTRE, "radius": SPHERE_RADIUS},
         {"kind": "self"},
@@ -148,7 +152,8 @@ def drop(options: BenchOptions) -> BenchResult:
              "centroid_offset_m": offset, "top_gap_m": gap,
              "lowest_point_m": float(x[:, 1].min()),
              "final_max_speed_m_s": float(np.linalg.norm(v, axis=1).max()),
-             "force_tolerance": options.force_tolerance}
+             "force_tolerance": options.force_tolerance,
+             "preconditioner": options.preconditioner or DEFAULT_PRECONDITIONER}
     return summarize_runs("drop", runs, particles=model.particle_count,
                           triangles=len(model.triangles_np), dt=dt, substeps=substeps,
                           compile_s=compile_s, extra=extra)

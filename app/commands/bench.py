@@ -40,8 +40,7 @@ def register(sub) -> None:
     p.add_argument("--precision", default="f64", choices=("f64", "f32"),
                    help="float type of the fields (default f64)")
     p.add_argument("--preconditioner", default=None, choices=PRECONDITIONERS,
-                   help="CG preconditioner (default: drop block-jacobi, the physics "
-                        "default; dress and viewer two-level, the scene default)")
+                   help="CG preconditioner (default two-level, as the garment pipeline)")
     p.add_argument("--threads", default="one", choices=("one", "all"),
                    help="CPU threads: one (default, as drapesim simulate runs: deterministic) "
                         "or all cores")
