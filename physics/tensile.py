@@ -145,7 +145,7 @@ class TensileLaw:
     @property
     def limit_stiffness(self) -> float:
         """K_m = dT/dε at EMT [N/m], the slope the law keeps beyond EMT."""
-        return (self.fm / self.emt) * ((1.0 - self.alpha) * self.exponent + self.alpha)
+        return float(self.tangent(self.emt))
 
     @property
     def secant_stiffness(self) -> float:

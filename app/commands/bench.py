@@ -23,6 +23,8 @@ SCENE_CHOICES = ("drop", "dress", "viewer")
 
 
 def register(sub) -> None:
+    from app.pipeline.live import QUALITIES
+
     p = sub.add_parser("bench", help="run a standard benchmark scene and print its figures",
                        description=__doc__,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -44,7 +46,7 @@ def register(sub) -> None:
     p.add_argument("--threads", default="one", choices=("one", "all"),
                    help="CPU threads: one (default, as drapesim simulate runs: deterministic) "
                         "or all cores")
-    p.add_argument("--quality", default="live", choices=("live", "full"),
+    p.add_argument("--quality", default="live", choices=QUALITIES,
                    help="viewer: the viewer's quality (default live: one step per frame, "
                         "1 %% CG residual; full: as drapesim simulate)")
     p.add_argument("--json", default=None, help="write the figures to this JSON file")

@@ -14,12 +14,13 @@ import argparse
 
 def register(sub) -> None:
     from app.pipeline.arguments import add_scene_arguments
+    from app.pipeline.live import QUALITIES
 
     p = sub.add_parser("view", help="sew and drape a garment live in a window",
                        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_scene_arguments(p, output=False)
     p.add_argument("--size", default="1280x800", help="window size WxH (default 1280x800)")
-    p.add_argument("--quality", choices=("live", "full"), default="live",
+    p.add_argument("--quality", choices=QUALITIES, default="live",
                    help="live (default): one step per frame and a 1 %% CG residual, for frame "
                         "rate; full: the offline settings of `drapesim simulate`")
     p.add_argument("--quit-after", "--frames", dest="frames", type=int, default=None,

@@ -164,7 +164,6 @@ class GarmentSimulation:
         self.lifted = 0
         self.max_depth = 0.0
         self.zipped = 0
-        self._closing = False
         self._progress_time = 0.0
         self._progress_open = None
         self.control.set_gravity(False)
@@ -300,12 +299,12 @@ class GarmentSimulation:
         self.frame += 1
         # A zipped seam still closing (its gap shrank this frame by more than a tenth of the
         # zip speed): the garment is not at rest yet, however few particles move.
-        self._closing = (self.open_pairs > 0 and gap_before[1] - self.max_gap
-                         > 0.1 * self.setup.scene.stages.zip_speed * self.frame_dt)
-        self._next_stage(ke, rest_speed)
+        closing = (self.open_pairs > 0 and gap_before[1] - self.max_gap
+                   > 0.1 * self.setup.scene.stages.zip_speed * self.frame_dt)
+        self._next_stage(ke, rest_speed, closing)
         return report
 
-    def _next_stage(self, ke: float, speed: float | None) -> None:
+    def _next_stage(self, ke: float, speed: float | None, closing: bool) -> None:
         st = self.setup.scene.stages
         t = self.state.time
         if self.stage == SEW:
@@ -321,7 +320,7 @@ class GarmentSimulation:
             return
         drape = self.stages[DRAPE]
         at_rest = (speed is not None and speed < st.settle_speed
-                   and ke < st.settle_energy * self.total_mass and not self._closing)
+                   and ke < st.settle_energy * self.total_mass and not closing)
         if at_rest and t - drape.start_time >= MIN_DRAPE_S + st.settle_hold_s - 1e-9:
             if not self.settled:
                 self.settled = True
