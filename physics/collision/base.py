@@ -83,13 +83,16 @@ UNKNOWN_FORCE = -1.0  # normal force of a new contact: estimated from the forces
 
 
 @ti.func
-def contact_response(xp, x, v, n, target, ccd, m, mu_s, mu_k, dt):
+def contact_response(xp, x, v, n, target, ccd, m, mu_s, mu_k, dt, resting):
     """Position and velocity after contact with a surface of outward normal n.
 
     target is the surface point at the thickness offset [m]; ccd marks a crossing found on the
     motion segment (the particle is put at target); otherwise it is pushed along n up to the
     offset. Friction acts with the impact impulse m·max(0, −v·n) (sustained contact friction
-    is in the implicit solve). Returns (x', v', length of the friction shift of x [m]).
+    is in the implicit solve). ``resting``: the particle was in contact all step, so the
+    friction's change of velocity also applies to the step's tangential displacement; a
+    particle that has just arrived moved freely until it touched. Returns (x', v', length of
+    the friction shift of x [m]).
     """
     xc = x
     if ccd:
@@ -111,7 +114,7 @@ def contact_response(xp, x, v, n, target, ccd, m, mu_s, mu_k, dt):
     elif jn > 0.0:
         vt_new = vt * (1.0 - mu_k * jn / (m * speed))
     ls = 0.0
-    if not ccd:
+    if resting and not ccd:
         # Make the step's tangential displacement match the corrected velocity, by at most
         # the tangential distance the particle actually moved, then restore the offset.
         shift = dt * (vt_new - vt)
@@ -185,7 +188,7 @@ class Collider:
 
     def __init__(self, model, *, thickness: float, margin: float = DEFAULT_MARGIN,
                  friction_static: float = 0.5, friction_kinetic: float = 0.4,
-                 use_filter: bool = True):
+                 use_filter: bool = True, predict: bool = True):
         for label, val in (("thickness", thickness), ("margin", margin)):
             if not (val >= 0.0 and val < 1.0):
                 raise PhysicsInputError(f"collider {label} must be within [0, 1) m, got {val!r}")
@@ -196,11 +199,13 @@ class Collider:
         self.mu = ti.field(float, 2)  # (μ_s, μ_k), a field so that it can change between steps
         self.set_friction(friction_static, friction_kinetic)
         self.use_filter = use_filter
+        self.predict = predict
         self.contact = ti.field(ti.i32, self.n)
         self.contact_normal = ti.Vector.field(3, float, self.n)
         self.marked = ti.field(ti.i32, self.n)  # 1 where this collider set cons_kind
         self.marked_kind = ti.field(ti.i32, self.n)  # the kind it set there (NORMAL / FIXED)
         self.marked_normal = ti.Vector.field(3, float, self.n)  # the normal it set there
+        self.predicted = ti.field(ti.i32, self.n)  # 1: an impact predicted for this step
         self.stick = ti.field(ti.i32, self.n)  # 1: static friction holds it next step
         self.normal_force = ti.field(float, self.n)  # f_n of the last step [N] (or UNKNOWN)
         self.slide_dir = ti.Vector.field(3, float, self.n)  # direction of kinetic friction
@@ -226,7 +231,7 @@ class Collider:
     def before_step(self, state, dt: float) -> None:
         t0 = time.perf_counter()
         self._mark_constraints(state.x, state.cons_kind, state.cons_normal, state.v,
-                               self.use_filter)
+                               self.use_filter, self.use_filter and self.predict, dt)
         self._time_before = time.perf_counter() - t0
 
     def assemble(self, state, system, dt: float) -> None:
@@ -265,8 +270,10 @@ class Collider:
     # -- kernels ------------------------------------------------------------------------------
     @ti.kernel
     def _mark_constraints(self, x: ti.template(), kind: ti.template(), normal: ti.template(),
-                          v: ti.template(), use_filter: ti.template()):
+                          v: ti.template(), use_filter: ti.template(), predict: ti.template(),
+                          dt: float):
         for i in range(self.n):
+            self.predicted[i] = 0
             if self.marked[i] == 1:
                 # Release only a constraint this collider set (another may own it now).
                 if kind[i] == self.marked_kind[i] and \
@@ -288,6 +295,29 @@ class Collider:
                     self.marked[i] = 1
                     self.marked_kind[i] = k
                     self.marked_normal[i] = nrm
+            if ti.static(predict):
+                if kind[i] == FREE and self.model.inv_mass[i] > 0.0:
+                    self._predict(i, x, kind, normal, v, dt)
+
+    @ti.func
+    def _predict(self, i, x, kind, normal, v, dt):
+        """Predicted impact: a free particle whose free flight x → x + h·v would cross the
+        surface (or end within the thickness) is constrained for this step's solve along the
+        surface normal there, with its velocity set to arrive on the offset surface (at the
+        crossing point) at the end of the step; the solve moves it only along the surface."""
+        found, ccd, target, nrm, dist = self.query(x[i], x[i] + dt * v[i])
+        if found and (ccd or dist < self.thickness):
+            arrive = (target - x[i]) / dt
+            if arrive.dot(nrm) > v[i].dot(nrm):
+                v[i] = arrive
+                kind[i] = NORMAL
+                normal[i] = nrm
+                self.marked[i] = 1
+                self.marked_kind[i] = NORMAL
+                self.marked_normal[i] = nrm
+                self.predicted[i] = 1
+                self.normal_force[i] = UNKNOWN_FORCE
+                self.slide_dir[i] = ti.Vector.zero(float, 3)
 
     @ti.kernel
     def _friction(self, v: ti.template(), kind: ti.template(), normal: ti.template(),
@@ -317,6 +347,9 @@ class Collider:
         mu_s = self.mu[0]
         mu_k = self.mu[1]
         for i in range(self.n):
+            # In contact all step: it was at the end of the last one and no impact was
+            # predicted for it (an impact moves the particle freely until it touches).
+            resting = self.contact[i] == CONTACT and self.predicted[i] == 0
             self.contact[i] = NO_CONTACT
             self.stick[i] = 0
             m = self.model.mass[i]
@@ -348,7 +381,8 @@ class Collider:
                                     lam_n = nc.dot(res)
                                     lam_t = res - lam_n * nc
                             xn, vn, shift = contact_response(
-                                x_prev[i], xq, v[i], nrm, target, ccd, m, mu_s, mu_k, dt)
+                                x_prev[i], xq, v[i], nrm, target, ccd, m, mu_s, mu_k, dt,
+                                resting)
                             flag = CONTACT
                             if constrained and lam_n < 0.0 and ccd == 0 and dist >= thk * 0.999:
                                 flag = RELEASED
@@ -391,6 +425,8 @@ class Collider:
         else:
             st = 1 if vt.norm() <= V_EPS else 0  # the impact friction stopped it
             self.slide_dir[i] = ti.Vector.zero(float, 3)
+        if self.mu[0] <= 0.0:
+            st = 0  # no static friction: nothing holds it
         if constrained:
             self.normal_force[i] = ti.max(lam_n, 0.0) / dt
         else:
