@@ -30,6 +30,12 @@ ON_SPHERE_GAP = 5e-3  # the particle over the sphere's top rests within this of 
 #: Block Jacobi (the physics default) reaches the 10⁻⁵ residual only within its 500-iteration
 #: cap in a few steps after the impact at N = 64; two-level converges in 95.5 (median).
 DEFAULT_PRECONDITIONER = "two-level"
+#: Step-size control of the solver (physics ImplicitEuler ``max_strain_change``): a step in
+#: which a thread's strain changes by more than this is taken as two half steps (at most
+#: three halvings). At impact the cloth falls 4 cm per step past the rim of its contact
+#: with the sphere; at N = 128 (threads 0.8 cm long) one linearised step saw those threads as
+#: barely stretched and the next found them at 26 % strain, then 210 %.
+MAX_STRAIN_CHANGE = 0.05
 
 
 def drop_positions(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -57,7 +63,8 @@ def build_drop(n: int, *, force_tolerance: float = 0.0, preconditioner: str | No
     builder.add_grid(rest, pos, (n, n))
     model = builder.finalize()
     integ = make_integrator("implicit", model, force_tolerance=force_tolerance,
-                            preconditioner=preconditioner or DEFAULT_PRECONDITIONER)
+                            preconditioner=preconditioner or DEFAULT_PRECONDITIONER,
+                            max_strain_change=MAX_STRAIN_CHANGE)
     colliders = make_colliders(model, [
         {"kind": "sphere", "center": SPHERE_CENTRE, "radius": SPHERE_RADIUS},
         {"kind": "self"},
@@ -67,10 +74,13 @@ def build_drop(n: int, *, force_tolerance: float = 0.0, preconditioner: str | No
     return model, integ, model.state(), control, colliders
 
 
-def reset(model, state, colliders) -> None:
-    """Back to the initial, resting, unconstrained cloth (contact flags cleared)."""
+def reset(model, state, colliders, integ=None) -> None:
+    """Back to the initial, resting, unconstrained cloth (contact flags cleared; the
+    integrator's step-size history too when given)."""
     from physics.state import FIXED, FREE
 
+    if integ is not None and hasattr(integ, "reset_control"):
+        integ.reset_control()
     state.x.from_numpy(model.initial_positions)
     state.x_prev.from_numpy(model.initial_positions)
     state.v.fill(0.0)
@@ -141,10 +151,13 @@ def drop(options: BenchOptions) -> BenchResult:
         depth[0] = max(depth[0], float(SPHERE_RADIUS - np.linalg.norm(x - centre, axis=1).min()))
 
     runs = []
+    halved = []  # steps the step-size control took as two half steps, per run
     for _ in range(options.repeat):
-        reset(model, state, colliders)
+        reset(model, state, colliders, integ)
         depth[0] = 0.0
+        before = integ.halvings
         runs.append(timed_steps(integ, state, control, dt, steps, after=check))
+        halved.append(integ.halvings - before)
     x = state.x.to_numpy()
     stays, offset, gap = on_sphere(x, model.material.thickness)
     v = state.v.to_numpy()
@@ -152,6 +165,8 @@ def drop(options: BenchOptions) -> BenchResult:
              "centroid_offset_m": offset, "top_gap_m": gap,
              "lowest_point_m": float(x[:, 1].min()),
              "final_max_speed_m_s": float(np.linalg.norm(v, axis=1).max()),
+             "halved_steps": int(np.median(halved)),
+             "max_strain_change": MAX_STRAIN_CHANGE,
              "force_tolerance": options.force_tolerance,
              "preconditioner": options.preconditioner or DEFAULT_PRECONDITIONER}
     return summarize_runs("drop", runs, particles=model.particle_count,

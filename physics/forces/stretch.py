@@ -47,6 +47,27 @@ class StretchForce(InteractionSet):
             self.rest_length.from_numpy(np.asarray(rest_length, dtype=np.float64))
             self.width.from_numpy(np.stack([width_warp, width_weft], axis=1).astype(np.float64))
         self.laws.from_numpy(np.asarray(laws, dtype=np.float64).reshape(2, 4))
+        self._largest = ti.field(ti.f64, ())
+
+    def max_strain_change(self, x_new, x_old) -> float:
+        """Largest growth of a thread's tensile strain from x_old to x_new,
+        max(ε_new, 0) − max(ε_old, 0) [-] (step-size control: in compression the law is soft
+        and linear, and a relaxing thread is over-stiff in the linearisation, which is safe)."""
+        if not self.count:
+            return 0.0
+        self._strain_change(x_new, x_old)
+        return float(self._largest[None])
+
+    @ti.kernel
+    def _strain_change(self, x_new: ti.template(), x_old: ti.template()):
+        self._largest[None] = 0.0
+        for k in range(self.count):
+            a = self.idx[k, 0]
+            b = self.idx[k, 1]
+            l0 = self.rest_length[k]
+            e_new = ti.max((x_new[b] - x_new[a]).norm() / l0 - 1.0, 0.0)
+            e_old = ti.max((x_old[b] - x_old[a]).norm() / l0 - 1.0, 0.0)
+            ti.atomic_max(self._largest[None], ti.cast(e_new - e_old, ti.f64))
 
     @ti.func
     def evaluate(self, k, x: ti.template(), v: ti.template(), psd: ti.template()):

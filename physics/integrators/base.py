@@ -20,6 +20,7 @@ class StepReport:
     cg_residual: float = 0.0
     converged: bool = True
     status: str = "ok"
+    substeps: int = 1  # steps actually taken (more where the step-size control halved it)
 
 
 class PhaseTimes:
@@ -66,6 +67,7 @@ class Integrator:
         # assembles them; the explicit integrators call their accumulate_forces.
         self.implicit_terms: list = []
         self.phase_times: PhaseTimes | None = None  # set to time the phases of each step
+        self._timing_started = False  # a step made of several keeps one clock running
 
     def step(self, state, control, dt: float) -> StepReport:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -75,7 +77,7 @@ class Integrator:
             self.phase_times.lap(phase)
 
     def _before(self, state, dt):
-        if self.phase_times is not None:
+        if self.phase_times is not None and not self._timing_started:
             self.phase_times.start()
         state.x_prev.copy_from(state.x)
         self._lap("other")

@@ -9,6 +9,16 @@ contact particles (physics.linalg.pcg), preconditioned by block Jacobi or by thr
 and a coarse level of rigid patch motions ("two-level", physics.linalg.lines and
 physics.linalg.coarse). The solve is warm-started from the last Δv.
 ∂F/∂x uses the positive semi-definite variant of each force's Jacobian.
+
+Step-size control (as in Baraff & Witkin's "Large steps": a step is retried at half size
+when a stretch changed too much): with ``max_strain_change`` set, a step after which some
+thread's tensile strain grew by more than that is undone before the colliders respond and
+is taken as two half steps, at most ``max_halvings`` times over; the steps after it start
+as finely divided, and two clean steps in a row double the step again. One Newton step
+linearises the threads where they are: a thread turned through a large angle within one
+step (a cloth falling past the rim of its contact with a sphere at a few cm per step, with
+threads under a cm long) is seen as barely stretched, and the next step finds it stretched
+far into the stiff part of the tensile law.
 """
 
 
@@ -23,6 +33,16 @@ from physics.integrators.base import Integrator, StepReport
 from physics.linalg.coarse import CoarseSpace
 from physics.linalg.lines import LinePreconditioner
 from physics.linalg.pcg import PCGSolver
+
+
+def _merged(reports: list[StepReport], dt: float) -> StepReport:
+    """One report for consecutive steps that together took dt."""
+    bad = [r.status for r in reports if r.status != "ok"]
+    return StepReport(dt=dt, cg_iterations=sum(r.cg_iterations for r in reports),
+                      cg_residual=max(r.cg_residual for r in reports),
+                      converged=all(r.converged for r in reports),
+                      status="nan" if "nan" in bad else (bad[0] if bad else "ok"),
+                      substeps=sum(r.substeps for r in reports))
 
 
 @ti.data_oriented
@@ -53,8 +73,23 @@ class ImplicitEuler(Integrator):
 
     def __init__(self, model, *, tolerance: float = 1e-5, max_iterations: int = 500,
                  preconditioner: str = "block-jacobi", warm_start: bool = True,
-                 force_tolerance: float = 0.0):
+                 force_tolerance: float = 0.0, max_strain_change: float = 0.0,
+                 max_halvings: int = 3):
         super().__init__(model)
+        if not max_strain_change >= 0.0:
+            raise PhysicsInputError(
+                f"max_strain_change must be >= 0, got {max_strain_change!r}")
+        self.max_strain_change = float(max_strain_change)
+        self.max_halvings = int(max_halvings)
+        self.halvings = 0  # steps rejected by the step-size control so far
+        self.reset_control()
+        n = model.particle_count
+        if self.max_strain_change > 0.0:  # the start of a step, to undo it
+            self._x0 = ti.Vector.field(3, float, n)
+            self._v0 = ti.Vector.field(3, float, n)
+            self._dv0 = ti.Vector.field(3, float, n)
+            self._kind0 = ti.field(ti.i32, n)
+            self._normal0 = ti.Vector.field(3, float, n)
         if not force_tolerance >= 0.0:
             raise PhysicsInputError(f"force_tolerance must be >= 0, got {force_tolerance!r}")
         self.force_tolerance = float(force_tolerance)
@@ -86,6 +121,64 @@ class ImplicitEuler(Integrator):
         self._lap("collision")
 
     def step(self, state, control, dt: float) -> StepReport:
+        if self.max_strain_change <= 0.0:
+            return self._step(state, control, dt, check=False)
+        # Steps after a rejected one start halved as often as it needed; two clean steps in a
+        # row double the step again (a failed attempt costs a whole solve).
+        level = self._level
+        parts = 2 ** level
+        before = self.halvings
+        if self.phase_times is not None:  # the copies that undo a step are "other" time
+            self.phase_times.start()
+            self._timing_started = True
+        try:
+            reports = [self._controlled(state, control, dt / parts, self.max_halvings - level)
+                       for _ in range(parts)]
+        finally:
+            self._timing_started = False
+        self._lap("other")
+        if self.halvings > before:
+            self._level = min(level + 1, self.max_halvings)
+            self._clean = 0
+        else:
+            self._clean += 1
+            if level > 0 and self._clean >= 2:
+                self._level = level - 1
+                self._clean = 0
+        return _merged(reports, dt)
+
+    def reset_control(self) -> None:
+        """Forget the step-size control's history (a scene restarted from its start)."""
+        self._level = 0
+        self._clean = 0
+
+    def _controlled(self, state, control, dt: float, halvings: int) -> StepReport:
+        """A step of dt, or two of dt/2 (recursively) when it changed a strain too much."""
+        if halvings > 0:
+            self._keep(state)
+        rep = self._step(state, control, dt, check=halvings > 0)
+        if rep is not None:
+            return rep
+        self.halvings += 1
+        self._undo(state)
+        return _merged([self._controlled(state, control, 0.5 * dt, halvings - 1)
+                        for _ in range(2)], dt)
+
+    def _keep(self, state) -> None:
+        for dst, src in ((self._x0, state.x), (self._v0, state.v), (self._dv0, state.dv),
+                         (self._kind0, state.cons_kind), (self._normal0, state.cons_normal)):
+            dst.copy_from(src)
+
+    def _undo(self, state) -> None:
+        """Back to the start of the rejected step (the colliders have not responded yet: their
+        contact flags are still those of the step before, and x is where they left it)."""
+        for dst, src in ((state.x, self._x0), (state.v, self._v0), (state.dv, self._dv0),
+                         (state.cons_kind, self._kind0), (state.cons_normal, self._normal0)):
+            dst.copy_from(src)
+
+    def _step(self, state, control, dt: float, *, check: bool) -> StepReport | None:
+        """One linearised step; None (nothing responded yet) when ``check`` finds a thread's
+        strain changed by more than ``max_strain_change``."""
         self._before(state, dt)
         self.assemble(state, control, dt)
         if not self.warm_start:
@@ -96,6 +189,10 @@ class ImplicitEuler(Integrator):
                              absolute_tolerance=atol, positions=state.x)
         self._lap("solve")
         self._integrate(state.x, state.v, state.dv, dt)
+        if check and (self.model.stretch.max_strain_change(state.x, state.x_prev)
+                      > self.max_strain_change):
+            self._lap("other")
+            return None
         self._after(state, dt)
         status = "ok" if rep.converged else "cg-not-converged"
         if not math.isfinite(rep.residual):

@@ -1,0 +1,72 @@
+"""Step-size control of the implicit integrator (as in Baraff & Witkin 1998, "Large steps").
+
+A cotton cloth falls at 2.4 m/s onto a small sphere with threads of 0.8 cm, 4 cm per step
+of 1/60 s: the rim of the contact is where one linearised step fails. Its threads turn
+through a large angle within the step, which the linearisation at their start sees as no
+stretch. Physically, the impact stretches cotton by about v/c ≈ 0.4 % (c = √(k/ρ) ≈ 550
+m/s for its tangent stiffness at EMT). Halving the steps whose strain jumps keeps the
+threads within twice EMT; without it the first impact step stretches them far past EMT.
+"""
+
+import numpy as np
+import pytest
+
+from physics.collision import attach_colliders, make_colliders
+from physics.control import Control
+from physics.errors import PhysicsInputError
+from physics.fabric import get_fabric
+from physics.integrators import make_integrator
+from physics.material import Material
+from tests.physics.collision.scenes import panel
+
+COTTON = Material.from_fabric(get_fabric("cotton"))
+EMT = COTTON.tensile_warp[1]
+N, SIZE, RADIUS = 32, 0.25, 0.05  # particles per side, cloth [m], sphere [m]
+SPEED, DT, STEPS = 2.4, 1 / 60, 6  # [m/s], [s]
+_MODEL = []
+
+
+def _largest_strain(max_strain_change: float) -> tuple[float, int]:
+    """(largest thread strain over the run [-], steps the control halved)."""
+    if not _MODEL:
+        _MODEL.append(panel(N, SIZE, (-SIZE / 2, RADIUS + 0.01, -SIZE / 2), (1, 0, 0),
+                            (0, 0, 1), material=COTTON).finalize())
+    model = _MODEL[0]
+    integ = make_integrator("implicit", model, max_strain_change=max_strain_change)
+    state = model.state()
+    v = np.zeros((model.particle_count, 3))
+    v[:, 1] = -SPEED
+    state.v.from_numpy(v)
+    attach_colliders(integ, make_colliders(model, [{"kind": "sphere", "center": (0, 0, 0),
+                                                    "radius": RADIUS}]))
+    idx = np.arange(N * N).reshape(N, N)
+    e = np.concatenate([np.stack([idx[:, :-1].ravel(), idx[:, 1:].ravel()], 1),
+                        np.stack([idx[:-1, :].ravel(), idx[1:, :].ravel()], 1)])
+    x0 = model.initial_positions
+    l0 = np.linalg.norm(x0[e[:, 0]] - x0[e[:, 1]], axis=1)
+    worst = 0.0
+    for _ in range(STEPS):
+        rep = integ.step(state, Control(), DT)
+        assert rep.status != "nan", rep
+        x = state.x.to_numpy()
+        worst = max(worst, float((np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1) / l0).max()
+                                 - 1.0))
+    return worst, integ.halvings
+
+
+def test_halving_keeps_the_impact_within_twice_emt():
+    worst, halvings = _largest_strain(0.05)
+    assert halvings > 0
+    assert worst < 2.0 * EMT  # EMT = 2.29 %
+
+
+def test_without_it_one_step_stretches_the_rim_far_past_emt():
+    worst, halvings = _largest_strain(0.0)
+    assert halvings == 0
+    assert worst > 5.0 * EMT  # the scene needs the control
+
+
+def test_bad_limit():
+    with pytest.raises(PhysicsInputError, match="max_strain_change"):
+        make_integrator("implicit", panel(2, 0.1, (0, 0, 0), (1, 0, 0), (0, 0, 1)).finalize(),
+                        max_strain_change=-1.0)
