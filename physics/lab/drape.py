@@ -51,6 +51,7 @@ import numpy as np
 
 from physics.builder import ClothBuilder
 from physics.collision import make_colliders
+from physics.collision.base import DEFAULT_MARGIN
 from physics.collision.disc import DiscCollider
 from physics.errors import BLOWUP_SPEED, PhysicsInputError
 from physics.lab.settle import make_settle_integrator, settle
@@ -209,7 +210,8 @@ def build_drape(material: Material, *, spacing: float,
                 specimen_diameter: float = DEFAULT_SPECIMEN_DIAMETER,
                 disc_diameter: float = DISC_DIAMETER, seeds: Sequence[int] = (0,),
                 self_contact: bool = True, perturbation: float = PERTURBATION_AMPLITUDE,
-                rigidities: Sequence[tuple[float, float, float]] | None = None) -> DrapeScene:
+                rigidities: Sequence[tuple[float, float, float]] | None = None,
+                contact_margin: float = DEFAULT_MARGIN) -> DrapeScene:
     """Build one specimen per seed, side by side along x, each clamped on its own disc.
 
     Parameters
@@ -224,6 +226,7 @@ def build_drape(material: Material, *, spacing: float,
     rigidities : one (B_warp [N·m], B_weft [N·m], G [N/(m·rad)]) per seed, the specimen's own
         bending and shear rigidity in place of the material's (:func:`set_specimen_rigidity`);
         None: the material's for every specimen
+    contact_margin : float, proximity margin of the disc contact beyond the thickness [m]
     """
     big = _positive("specimen diameter", specimen_diameter)
     small = _positive("disc diameter", disc_diameter)
@@ -267,7 +270,7 @@ def build_drape(material: Material, *, spacing: float,
         s.triangles = tris[(tris[:, 0] >= lo) & (tris[:, 0] <= hi)]
     colliders = make_colliders(model, [{"kind": "self"}]) if self_contact else []
     colliders.append(DiscCollider(model, np.array(centers), inner, height=DISC_THICKNESS,
-                                  thickness=material.thickness,
+                                  thickness=material.thickness, margin=contact_margin,
                                   friction=(material.friction_static,
                                             material.friction_kinetic)))
     return DrapeScene(model=model, specimens=specimens, specimen_diameter=big,
@@ -648,12 +651,13 @@ def run_similar_drape(material: Material, scale: float, *, spacing: float,
                       disc_diameter: float = DISC_DIAMETER, dt: float = DEFAULT_DT,
                       settle_speed: float = SETTLE_SPEED, **settle_options) -> DrapeResult:
     """The drape test of ``material`` scaled by ``scale`` (:func:`similar_material`): disc,
-    specimen, spacing and start perturbation × s, dt and settle speed × √s. Its DC is the
-    unscaled test's if the simulator holds the similarity rule."""
+    specimen, spacing, start perturbation and contact margin × s, dt and settle speed × √s.
+    Its DC is the unscaled test's if the simulator holds the similarity rule."""
     s = _positive("scale", scale)
     scene = build_drape(similar_material(material, s), spacing=spacing * s,
                         specimen_diameter=specimen_diameter * s,
                         disc_diameter=disc_diameter * s, seeds=seeds,
-                        perturbation=PERTURBATION_AMPLITUDE * s)
+                        perturbation=PERTURBATION_AMPLITUDE * s,
+                        contact_margin=DEFAULT_MARGIN * s)
     return settle_drape(scene, dt=dt * math.sqrt(s), settle_speed=settle_speed * math.sqrt(s),
                         **settle_options)
