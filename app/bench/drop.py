@@ -23,7 +23,11 @@ GRAVITY = 9.81  # [m/s²]
 SIMULATED = 2.0  # [s]
 FPS = 30
 DEFAULT_N = 64
-DEFAULT_SUBSTEPS = 2
+#: One solver step per output frame (h = 1/30 s): the step-size control below halves the steps
+#: where a thread's strain would jump (impacts). At N = 64, against two fixed steps per frame:
+#: 3.3 against 5.1 wall s per simulated s side by side, on the sphere either way, the largest
+#: strain after the impact 17 %.
+DEFAULT_SUBSTEPS = 1
 WARMUP_STEPS = 2  # compile every kernel; the cloth is still in free fall far above the sphere
 ON_SPHERE_GAP = 5e-3  # the particle over the sphere's top rests within this of it [m]
 #: CG preconditioner of the scene (physics.linalg.pcg): "two-level", as the garment pipeline.

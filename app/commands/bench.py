@@ -33,7 +33,8 @@ def register(sub) -> None:
     p.add_argument("--spacing", type=float, default=None,
                    help="particle spacing [m] (dress, viewer)")
     p.add_argument("--substeps", type=int, default=None,
-                   help="solver steps per output frame (drop: default 2)")
+                   help="solver steps per output frame (drop: default 1, halved where the "
+                        "step-size control needs it)")
     p.add_argument("--repeat", type=int, default=1, help="timed runs; figures are medians")
     p.add_argument("--force-tolerance", type=float, default=0.0, metavar="EPS",
                    help="drop: also stop CG when the residual force per particle is below EPS "
