@@ -9,6 +9,10 @@ A collider is applied by the integrator around each step:
   friction holds it where it is for the whole step). Pins (FIXED constraints this collider did
   not set) are never touched, and a contact is kept only while the particle is where this
   collider's ``after_step`` left it (a restored snapshot or a reset state starts free).
+  Impacts are predicted (``predict``, on by default): a free particle whose free flight
+  x → x + h·v would cross the surface (or end within the thickness) gets a NORMAL
+  constraint along the normal at the crossing and the velocity that brings it there at the
+  end of the step, so its neighbours feel the impact in the same solve.
 * ``assemble(state, system, dt)`` (an implicit term, added by
   :func:`physics.collision.attach_colliders`): kinetic friction of the sliding contacts enters
   the linear system, so the solve cannot undo it (next section).
@@ -48,8 +52,10 @@ previous step (λ = (A Δv − b)_i, the part of the residual the filter removed
       |v_t| ≤ μ_s j_n / m  →  v_t = 0 (and it sticks next step)
       otherwise             v_t ← v_t (1 − μ_k j_n / (m |v_t|))
 
-  and the tangential displacement of the step is made consistent with the corrected
-  velocity (x += h (v_t' − v_t), at most the distance actually moved). A new contact's normal
+  and, for a particle that was in contact all step, the tangential displacement of the step
+  is made consistent with the corrected velocity (x += h (v_t' − v_t), at most the distance
+  actually moved); one that has just arrived moved freely until it touched. Without static
+  friction (μ_s = 0) nothing sticks. A new contact's normal
   force, before any constraint impulse is known, is estimated from the forces pressing it in,
   f_n = max(0, −n·b_i)/h.
 
@@ -182,6 +188,7 @@ class Collider:
     use_filter : bool, constrain contacts for the implicit solver and put kinetic friction in
         its system (False for the explicit integrators, which do not filter);
         :func:`attach_colliders` sets it from the integrator
+    predict : bool, constrain predicted impacts in the solve (with ``use_filter`` only)
     """
 
     name = "collider"
