@@ -84,8 +84,7 @@ class ImplicitEuler(Integrator):
         self.halvings = 0  # steps rejected by the step-size control so far
         self.reset_control()
         n = model.particle_count
-        if self.max_strain_change > 0.0:  # the start of a step, to undo it
-            self._x0 = ti.Vector.field(3, float, n)
+        if self.max_strain_change > 0.0:  # the start of a step, to undo it (x is in x_prev)
             self._v0 = ti.Vector.field(3, float, n)
             self._dv0 = ti.Vector.field(3, float, n)
             self._kind0 = ti.field(ti.i32, n)
@@ -164,17 +163,22 @@ class ImplicitEuler(Integrator):
         return _merged([self._controlled(state, control, 0.5 * dt, halvings - 1)
                         for _ in range(2)], dt)
 
+    def _kept(self, state) -> tuple:
+        """(state field, copy) pairs of what a step changes before the colliders respond,
+        besides x (which _before keeps in x_prev)."""
+        return ((state.v, self._v0), (state.dv, self._dv0), (state.cons_kind, self._kind0),
+                (state.cons_normal, self._normal0))
+
     def _keep(self, state) -> None:
-        for dst, src in ((self._x0, state.x), (self._v0, state.v), (self._dv0, state.dv),
-                         (self._kind0, state.cons_kind), (self._normal0, state.cons_normal)):
-            dst.copy_from(src)
+        for field, copy in self._kept(state):
+            copy.copy_from(field)
 
     def _undo(self, state) -> None:
         """Back to the start of the rejected step (the colliders have not responded yet: their
         contact flags are still those of the step before, and x is where they left it)."""
-        for dst, src in ((state.x, self._x0), (state.v, self._v0), (state.dv, self._dv0),
-                         (state.cons_kind, self._kind0), (state.cons_normal, self._normal0)):
-            dst.copy_from(src)
+        state.x.copy_from(state.x_prev)
+        for field, copy in self._kept(state):
+            field.copy_from(copy)
 
     def _step(self, state, control, dt: float, *, check: bool) -> StepReport | None:
         """One linearised step; None (nothing responded yet) when ``check`` finds a thread's
