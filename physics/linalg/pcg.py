@@ -28,6 +28,12 @@ MAX_CHECK_EVERY = 16  # ... and at most, for long solves
 PRECONDITIONERS = ("jacobi", "block-jacobi", "lines", "two-level", "none")
 
 
+def one_cpu_thread() -> bool:
+    """Whether Taichi runs on a CPU backend limited to one thread."""
+    cfg = ti.lang.impl.current_cfg()
+    return cfg.arch in (ti.x64, ti.arm64) and cfg.cpu_max_num_threads == 1
+
+
 @dataclass
 class SolveReport:
     """What one linear solve did."""
@@ -49,10 +55,16 @@ class PCGSolver:
     preconditioner : one of PRECONDITIONERS
     lines : physics.linalg.lines.LinePreconditioner, required by "lines" and "two-level"
     coarse : physics.linalg.coarse.CoarseSpace, required by "two-level"
+    single_launch : bool or None, run the whole solve in one kernel launch, its loops serial
+        (see :meth:`_iterate_all`); None (default) chooses it on a CPU backend limited to one
+        thread (``app.arch.init_taichi(deterministic=True)``), where it is the faster
+        path. Terms that are not fused (``matvec_add`` from Python) need the per-iteration
+        launches and get them either way.
     """
 
     def __init__(self, n: int, *, tolerance: float = 1e-5, max_iterations: int = 500,
-                 preconditioner: str = "block-jacobi", lines=None, coarse=None):
+                 preconditioner: str = "block-jacobi", lines=None, coarse=None,
+                 single_launch: bool | None = None):
         if preconditioner not in PRECONDITIONERS:
             raise ValueError(f"unknown preconditioner {preconditioner!r}")
         if preconditioner in ("lines", "two-level") and lines is None:
@@ -67,6 +79,7 @@ class PCGSolver:
         self.tolerance = tolerance
         self.max_iterations = max_iterations
         self.preconditioner = preconditioner
+        self.single_launch = one_cpu_thread() if single_launch is None else bool(single_launch)
         self.r = ti.Vector.field(3, float, n)
         self.s = ti.Vector.field(3, float, n)
         self.c = ti.Vector.field(3, float, n)
@@ -136,7 +149,28 @@ class PCGSolver:
     def _iterate(self, A: ti.template(), x: ti.template(), kind: ti.template(),
                  normal: ti.template(), extra: ti.template(), pos: ti.template(),
                  fused: ti.template(), term: ti.template()):
-        """One PCG iteration in one launch (three parallel loops, serial steps between).
+        """One PCG iteration in one launch (see :meth:`_iteration`)."""
+        self._iteration(A, x, kind, normal, extra, pos, fused, term)
+
+    @ti.kernel
+    def _iterate_all(self, A: ti.template(), x: ti.template(), kind: ti.template(),
+                     normal: ti.template(), pos: ti.template(), fused: ti.template(),
+                     term: ti.template(), cap: ti.f64):
+        """The whole solve in one launch: iterations until DONE is set or ITERS reaches cap.
+
+        The loop around the iterations makes every loop inside them serial (one task, no
+        thread-pool dispatch and no Python between iterations): for a one-thread CPU, where
+        the launches and dispatches of :meth:`_iterate` cost as much as the arithmetic.
+        """
+        while self.scalars[DONE] == 0.0 and self.scalars[ITERS] < cap:
+            self._iteration(A, x, kind, normal, False, pos, fused, term)
+
+    @ti.func
+    def _iteration(self, A: ti.template(), x: ti.template(), kind: ti.template(),
+                   normal: ti.template(), extra: ti.template(), pos: ti.template(),
+                   fused: ti.template(), term: ti.template()):
+        """One PCG iteration (three loops, parallel at a kernel's top level, serial steps
+        between).
 
         q = S(A c + q_extra); α = δ/(c·q); x += α c; r −= α q; s = P⁻¹ r; δ = r·s;
         β = δ/δ_old; c = S(s + β c). ``q_extra`` (self.qx, the extra terms' product of c,
@@ -280,6 +314,12 @@ class PCGSolver:
         rr = self.scalars[RR]
         it = 0
         done = rr <= tol2
+        if not done and self.single_launch and not extra:
+            self._iterate_all(A, x, kind, normal, pos, bool(fused), term,
+                              float(self.max_iterations))
+            flags = self.scalars.to_numpy()
+            rr, it = flags[RR], int(flags[ITERS])
+            done = True
         while not done and it < self.max_iterations:
             # Long solves are checked less often (a launch past convergence costs ~2 launches).
             chunk = min(max(CHECK_EVERY, it // 8), MAX_CHECK_EVERY, self.max_iterations - it)

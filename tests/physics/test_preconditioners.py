@@ -117,3 +117,24 @@ def test_fewer_iterations_on_a_stiff_cloth():
         iterations[name] = rep.iterations
     assert iterations["lines"] * 2 <= iterations["block-jacobi"], iterations
     assert iterations["two-level"] * 2 <= iterations["lines"], iterations
+
+
+@pytest.mark.parametrize("name", ("block-jacobi",) + NEW)
+def test_one_launch_solve_is_the_per_iteration_solve(small, name):
+    """The whole solve in one launch (serial loops) and one launch per iteration run the same
+    iterations: the same Δv to rounding, the same count, and the cap holds in both."""
+    model, state, _ = small
+    args = (model.system, state.dv, state.cons_kind, state.cons_normal)
+    for cap in (5000, 5):
+        pcg = _solver(model, name, tolerance=1e-11, max_iterations=cap).pcg
+        out = {}
+        for single in (True, False):
+            pcg.single_launch = single
+            state.dv.fill(0.0)
+            out[single] = (pcg.solve(*args, positions=state.x), state.dv.to_numpy())
+        (one, dv_one), (per, dv_per) = out[True], out[False]
+        assert one.converged == per.converged == (cap == 5000)
+        assert abs(one.iterations - per.iterations) <= 1
+        assert one.iterations <= cap and per.iterations <= cap
+        tol = 1e-6 if cap == 5000 else 1e-9
+        assert np.abs(dv_one - dv_per).max() <= tol * np.abs(dv_per).max()
