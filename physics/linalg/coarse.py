@@ -9,11 +9,14 @@ velocities [m/s]); filtered, P_i = S_i [I | −[(x_i − x̄_I)/ρ_I]×]. The co
 
 is rebuilt every solve (A changes every step): a Taichi gather over the fine blocks of each
 coarse 6×6 block (no atomics); numpy scatters it into a dense matrix, decouples the unknowns
-the filter removed, adds 1e-10 of the largest diagonal entry and inverts it (LAPACK potrf +
-potri on one thread: about 4 ms for 384 coarse unknowns, 40 ms for 768, on this 2-core
-machine). Should that fail, the solve runs without the coarse correction ("lines" alone).
-Applying A_c⁻¹ in the CG loop is a restriction (a gather per patch), one dense matrix-vector
-product in Taichi (parallel over coarse rows) and a prolongation (a gather per particle).
+the filter removed, adds 1e-10 of the largest diagonal entry and factors it (LAPACK potrf on
+one thread: 1.2 ms for 384 coarse unknowns, 3.0 ms for 600, on this 2-core machine). Should
+that fail, the solve runs without the coarse correction ("lines" alone). Applying A_c⁻¹ in the
+CG loop is a restriction (a gather per patch), the coarse solve and a prolongation (a gather
+per particle). The coarse solve is, on a CPU backend ("factored"), a forward and a backward
+substitution with the Cholesky factor, serial; elsewhere A_c⁻¹ itself (potri: another 2.0 ms
+at 384 unknowns, and 1.7 ms of numpy to make it symmetric) in a dense matrix-vector product
+parallel over its rows. Both cost m² multiply-adds per application.
 """
 
 import numpy as np
@@ -21,6 +24,7 @@ import taichi as ti
 from scipy.linalg import lapack
 from threadpoolctl import ThreadpoolController
 
+from physics.linalg.backend import on_cpu
 from physics.linalg.filter import filter_matrix
 
 DOF = 6  # coarse unknowns per patch: three translations, three rotations
@@ -66,10 +70,13 @@ class CoarseSpace:
     size : int, particles per patch side (at least; larger where the coarse level would
         otherwise have more than ``max_unknowns`` unknowns)
     max_unknowns : int, cap on 6 × patches (the dense factorisation grows as its cube)
+    factored : bool or None, solve with the Cholesky factor (serial substitutions) rather than
+        multiply by the inverse (parallel rows); None (default): factored on a CPU backend
     """
 
     def __init__(self, particle_count: int, grids, row_ptr: np.ndarray, col: np.ndarray,
-                 size: int = 8, max_unknowns: int = 600):
+                 size: int = 8, max_unknowns: int = 600, factored: bool | None = None):
+        self.factored = on_cpu() if factored is None else bool(factored)
         grids = list(grids)
         largest = max((max(r, c) for _, r, c in grids), default=1)
         agg = patches(particle_count, grids, size)
@@ -110,7 +117,10 @@ class CoarseSpace:
         self.blocks = ti.Matrix.field(DOF, DOF, float, self.block_count)
         self.centre = ti.Vector.field(3, float, nagg)
         self.radius = ti.field(float, nagg)
-        self.inverse = ti.field(float, (self.m, self.m))
+        # A_c⁻¹, or (factored) its Cholesky factor L with Lᵀ mirrored into the upper triangle,
+        # so that both substitutions read rows; active: 0 while there is no coarse correction.
+        self.dense = ti.field(float, (self.m, self.m))
+        self.active = ti.field(ti.i32, ())
         self.rc = ti.field(float, self.m)  # restricted residual Pᵀ r
         self.ec = ti.field(float, self.m)  # coarse correction A_c⁻¹ Pᵀ r
         self.patch.from_numpy(agg.astype(np.int32))
@@ -164,7 +174,8 @@ class CoarseSpace:
             self.blocks[b] = acc
 
     def build(self, A, x, kind, normal) -> None:
-        """Rebuild A_c = Pᵀ S A S P for the current matrix and positions, and invert it."""
+        """Rebuild A_c = Pᵀ S A S P for the current matrix and positions, and factor (or
+        invert) it."""
         self._centres(x)
         self._assemble(A, x, kind, normal)
         blocks = self.blocks.to_numpy()
@@ -176,7 +187,7 @@ class CoarseSpace:
         diag = np.diag(dense).copy()
         top = float(diag.max())
         if not top > 0.0 or not np.isfinite(dense).all():
-            self.inverse.fill(0.0)  # every patch filtered out (or no system): no correction
+            self._deactivate()  # every patch filtered out (or no system): no correction
             return
         # Unknowns the filter removed (pins, contact normals): decouple them (their columns of
         # P are zero, or nearly so, and so is their correction).
@@ -186,28 +197,42 @@ class CoarseSpace:
         diag[gone] = top
         eps = REGULARISATION * top
         dense[np.diag_indices(self.m)] = diag + eps
-        inv = None
+        out = None
         with _BLAS.limit(limits=1, user_api="blas"):
             for _ in range(4):
-                chol, info = lapack.dpotrf(dense, lower=1, clean=1)
-                if info == 0:
-                    inv, info = lapack.dpotri(chol, lower=1)
+                out, info = lapack.dpotrf(dense, lower=1, clean=1)
+                if info == 0 and not self.factored:
+                    out, info = lapack.dpotri(out, lower=1)
                 if info == 0:
                     break
-                inv = None
+                out = None
                 eps *= 1e3
                 dense[np.diag_indices(self.m)] += eps
-        if inv is None:
-            self.inverse.fill(0.0)  # not positive definite: this solve runs on "lines" alone
+        if out is None:
+            self._deactivate()  # not positive definite: this solve runs on "lines" alone
             return
-        inv = np.tril(inv)
-        self.inverse.from_numpy(inv + np.tril(inv, -1).T)
+        self.dense.from_numpy(out)
+        self._mirror()
+        self.active[None] = 1
+
+    def _deactivate(self) -> None:
+        """No coarse correction until the next successful build (ec stays 0)."""
+        self.active[None] = 0
+        self.ec.fill(0.0)
+
+    @ti.kernel
+    def _mirror(self):
+        """Copy the lower triangle of ``dense`` into the upper one."""
+        for p in range(self.m):
+            for q in range(p):
+                self.dense[q, p] = self.dense[p, q]
 
     @ti.func
     def restrict_and_solve(self, r: ti.template(), x: ti.template(), kind: ti.template(),
                            normal: ti.template(), live):
         """ec = A_c⁻¹ Pᵀ r (two top-level loops; empty when ``live`` is 0)."""
-        na = self.patch_count if live else 0
+        on = live and self.active[None] != 0
+        na = self.patch_count if on else 0
         for a in range(na):
             acc = ti.Vector.zero(float, DOF)
             for k in range(self.member_ptr[a], self.member_ptr[a + 1]):
@@ -215,12 +240,26 @@ class CoarseSpace:
                 acc += self.basis(i, x, kind, normal).transpose() @ r[i]
             for d in ti.static(range(DOF)):
                 self.rc[DOF * a + d] = acc[d]
-        mm = self.m if live else 0
-        for p in range(mm):
-            acc = 0.0
-            for q in range(self.m):
-                acc += self.inverse[p, q] * self.rc[q]
-            self.ec[p] = acc
+        mm = self.m if on else 0
+        if ti.static(self.factored):
+            for _ in range(1 if on else 0):  # one serial task: L y = rc, then Lᵀ ec = y
+                for p in range(self.m):
+                    acc = self.rc[p]
+                    for q in range(p):
+                        acc -= self.dense[p, q] * self.ec[q]
+                    self.ec[p] = acc / self.dense[p, p]
+                for t in range(self.m):
+                    p = self.m - 1 - t
+                    acc = self.ec[p]
+                    for q in range(p + 1, self.m):
+                        acc -= self.dense[p, q] * self.ec[q]
+                    self.ec[p] = acc / self.dense[p, p]
+        else:
+            for p in range(mm):
+                acc = 0.0
+                for q in range(self.m):
+                    acc += self.dense[p, q] * self.rc[q]
+                self.ec[p] = acc
 
     @ti.func
     def prolonged(self, i, x, kind, normal):

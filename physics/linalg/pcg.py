@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import taichi as ti
 
+from physics.linalg.backend import on_cpu
 from physics.linalg.filter import apply_filter
 
 # Slots of the scalar field.
@@ -26,12 +27,6 @@ MAX_CHECK_EVERY = 16  # ... and at most, for long solves
 # "two-level": "lines" plus a coarse correction by rigid patch motions (physics.linalg.coarse,
 # needs the positions); "none".
 PRECONDITIONERS = ("jacobi", "block-jacobi", "lines", "two-level", "none")
-
-
-def one_cpu_thread() -> bool:
-    """Whether Taichi runs on a CPU backend limited to one thread."""
-    cfg = ti.lang.impl.current_cfg()
-    return cfg.arch in (ti.x64, ti.arm64) and cfg.cpu_max_num_threads == 1
 
 
 @dataclass
@@ -56,10 +51,11 @@ class PCGSolver:
     lines : physics.linalg.lines.LinePreconditioner, required by "lines" and "two-level"
     coarse : physics.linalg.coarse.CoarseSpace, required by "two-level"
     single_launch : bool or None, run the whole solve in one kernel launch, its loops serial
-        (see :meth:`_iterate_all`); None (default) chooses it on a CPU backend limited to one
-        thread (``app.arch.init_taichi(deterministic=True)``), where it is the faster
-        path. Terms that are not fused (``matvec_add`` from Python) need the per-iteration
-        launches and get them either way.
+        (see :meth:`_iterate_all`); None (default) chooses it on the CPU backends, where it
+        was the faster path at every size measured, also against two threads (drop scene,
+        N = 128 on the 2-core development machine: 3.5 against 4.0 ms per iteration), and
+        the per-iteration launches (parallel loops) on a GPU. Terms that are not fused
+        (``matvec_add`` from Python) need the per-iteration launches and get them either way.
     """
 
     def __init__(self, n: int, *, tolerance: float = 1e-5, max_iterations: int = 500,
@@ -79,7 +75,7 @@ class PCGSolver:
         self.tolerance = tolerance
         self.max_iterations = max_iterations
         self.preconditioner = preconditioner
-        self.single_launch = one_cpu_thread() if single_launch is None else bool(single_launch)
+        self.single_launch = on_cpu() if single_launch is None else bool(single_launch)
         self.r = ti.Vector.field(3, float, n)
         self.s = ti.Vector.field(3, float, n)
         self.c = ti.Vector.field(3, float, n)
@@ -159,8 +155,10 @@ class PCGSolver:
         """The whole solve in one launch: iterations until DONE is set or ITERS reaches cap.
 
         The loop around the iterations makes every loop inside them serial (one task, no
-        thread-pool dispatch and no Python between iterations): for a one-thread CPU, where
-        the launches and dispatches of :meth:`_iterate` cost as much as the arithmetic.
+        thread-pool dispatch and no Python between iterations): for the CPU, where the
+        launches and dispatches of :meth:`_iterate` cost as much as the arithmetic on one
+        thread (Taichi's kernel profiler on the drop scene at N = 64: about 0.5 ms of each
+        1.1 ms iteration outside the loops' tasks) and two threads did not speed the loops.
         """
         while self.scalars[DONE] == 0.0 and self.scalars[ITERS] < cap:
             self._iteration(A, x, kind, normal, False, pos, fused, term)

@@ -138,3 +138,25 @@ def test_one_launch_solve_is_the_per_iteration_solve(small, name):
         assert one.iterations <= cap and per.iterations <= cap
         tol = 1e-6 if cap == 5000 else 1e-9
         assert np.abs(dv_one - dv_per).max() <= tol * np.abs(dv_per).max()
+
+
+def test_coarse_solve_by_factor_is_the_solve_by_inverse(small):
+    """The coarse level applied by Cholesky substitutions (CPU) and by its inverse (GPU path)
+    give the same preconditioner, and the coarse level does change it."""
+    from physics.linalg.coarse import CoarseSpace
+
+    model, state, _ = small
+    pattern = (model.system.row_ptr.to_numpy(), model.system.col.to_numpy())
+    r = np.random.default_rng(3).standard_normal((model.particle_count, 3))
+    out = {}
+    for factored in (True, False):
+        pcg = _solver(model, "two-level").pcg
+        pcg.coarse = CoarseSpace(model.particle_count, model.grids, *pattern,
+                                 factored=factored)
+        out[factored] = pcg.apply_preconditioner(model.system, r, state.cons_kind,
+                                                 state.cons_normal, positions=state.x)
+    lines = _solver(model, "lines").pcg.apply_preconditioner(
+        model.system, r, state.cons_kind, state.cons_normal)
+    scale = np.abs(out[False]).max()
+    assert np.abs(out[True] - out[False]).max() <= 1e-9 * scale
+    assert np.abs(out[True] - lines).max() > 1e-3 * scale
