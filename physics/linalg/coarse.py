@@ -9,19 +9,23 @@ velocities [m/s]); filtered, P_i = S_i [I | −[(x_i − x̄_I)/ρ_I]×]. The co
 
 is rebuilt every solve (A changes every step): a Taichi gather over the fine blocks of each
 coarse 6×6 block (no atomics); numpy scatters it into a dense matrix, decouples the unknowns
-the filter removed, adds 1e-10 of the largest diagonal entry and factors it (LAPACK potrf on
-one thread: 1.2 ms for 384 coarse unknowns, 3.0 ms for 600, on this 2-core machine). Should
-that fail, the solve runs without the coarse correction ("lines" alone). Applying A_c⁻¹ in the
-CG loop is a restriction (a gather per patch), the coarse solve and a prolongation (a gather
-per particle). The coarse solve is, on a CPU backend ("factored"), a forward and a backward
-substitution with the Cholesky factor, serial; elsewhere A_c⁻¹ itself (potri: another 2.0 ms
-at 384 unknowns, and 1.7 ms of numpy to make it symmetric) in a dense matrix-vector product
-parallel over its rows. Both cost m² multiply-adds per application.
+the filter removed, adds 1e-10 of the largest diagonal entry and factors it. On a CPU backend
+("factored") the patches are numbered so that A_c is banded and LAPACK's banded Cholesky
+(pbtrf) factors it (in LAPACK's band storage, filled by one bincount; about m·kd² multiply-
+adds for half-bandwidth kd); elsewhere it is inverted densely (potrf + potri on one thread:
+3.2 ms for 384 coarse unknowns on this 2-core machine, and 1.7 ms of numpy to make the inverse
+symmetric). Should that fail, the solve runs without the coarse correction ("lines" alone).
+Applying A_c⁻¹ in the CG loop is a restriction (a gather per patch), the coarse solve and a
+prolongation (a gather per particle). The coarse solve is a forward and a backward
+substitution in the band (serial; 2·m·kd multiply-adds) or a dense matrix-vector product
+parallel over rows (m²).
 """
 
 import numpy as np
 import taichi as ti
 from scipy.linalg import lapack
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import reverse_cuthill_mckee
 from threadpoolctl import ThreadpoolController
 
 from physics.linalg.backend import on_cpu
@@ -58,6 +62,44 @@ def patches(particle_count: int, grids, size: int) -> np.ndarray:
     return agg
 
 
+def banded_order(agg: np.ndarray, rows: np.ndarray, col: np.ndarray) -> tuple[np.ndarray, int]:
+    """A numbering of the patches that keeps A_c banded, and the half-bandwidth it gives: the
+    narrower of :func:`patches`' own (row by row within each grid: a k×k grid of patches
+    has bandwidth k + 1) and reverse Cuthill–McKee's (for patches joined across grids by
+    seams; on one grid it is about twice as wide as row by row).
+
+    Parameters
+    ----------
+    agg : (n,) int, patch of every particle (−1 outside every grid)
+    rows, col : (nnz,) int, row and column particle of every block of the fine matrix
+
+    Returns
+    -------
+    rank : (patches,) int, the new number of every patch
+    bandwidth : int, the largest |rank[a] − rank[b]| over coupled patches a, b
+    """
+    nagg = int(agg.max()) + 1
+    ok = (agg[rows] >= 0) & (agg[col] >= 0)
+    a, b = agg[rows[ok]], agg[col[ok]]
+    graph = csr_matrix((np.ones(len(a)), (a, b)), shape=(nagg, nagg))
+    perm = reverse_cuthill_mckee(graph, symmetric_mode=True)
+    rcm = np.empty(nagg, dtype=np.int64)
+    rcm[perm] = np.arange(nagg)
+    best = None
+    for rank in (np.arange(nagg), rcm):
+        width = int(np.abs(rank[a] - rank[b]).max()) if len(a) else 0
+        if best is None or width < best[1]:
+            best = (rank, width)
+    return best
+
+
+def band_cholesky_flops(m: int, kd: int) -> float:
+    """Multiply-adds of a Cholesky factorisation of an m×m matrix of half-bandwidth kd
+    (m·(kd+1)² for a narrow band, m³/3 for a full one)."""
+    w = min(kd + 1, m)
+    return m * w * w * (1.0 - 2.0 * w / (3.0 * m))
+
+
 @ti.data_oriented
 class CoarseSpace:
     """Rigid patch motions as the coarse level (see the module docstring).
@@ -68,10 +110,17 @@ class CoarseSpace:
     grids : iterable of (offset, rows, cols)
     row_ptr, col : the fine matrix's CSR block pattern
     size : int, particles per patch side (at least; larger where the coarse level would
-        otherwise have more than ``max_unknowns`` unknowns)
-    max_unknowns : int, cap on 6 × patches (the dense factorisation grows as its cube)
-    factored : bool or None, solve with the Cholesky factor (serial substitutions) rather than
-        multiply by the inverse (parallel rows); None (default): factored on a CPU backend
+        otherwise cost more than a dense one of ``max_unknowns`` unknowns)
+    max_unknowns : int, the inverse's cap on 6 × patches (the dense factorisation grows as
+        its cube); the factored (banded) level may have more unknowns, as long as its
+        factorisation costs no more than the dense one of max_unknowns
+    factored : bool or None, solve with the banded Cholesky factor (serial substitutions)
+        rather than multiply by the inverse (parallel rows); None (default): factored on a
+        CPU backend. The patches are numbered so that A_c is banded (:func:`banded_order`;
+        half-bandwidth ``kd`` unknowns): the 16×16 patches of the drop scene at N = 128
+        factor as a band of kd = 107 rather than a dense 1,536 (with the 600-unknown cap
+        of the dense level they were 10×10 patches of 13×13 particles, and CG took 1.7
+        times the iterations of N = 64; now about the same number).
     """
 
     def __init__(self, particle_count: int, grids, row_ptr: np.ndarray, col: np.ndarray,
@@ -79,18 +128,28 @@ class CoarseSpace:
         self.factored = on_cpu() if factored is None else bool(factored)
         grids = list(grids)
         largest = max((max(r, c) for _, r, c in grids), default=1)
-        agg = patches(particle_count, grids, size)
-        while DOF * (agg.max() + 1) > max_unknowns and size < largest:
-            size += 1
-            agg = patches(particle_count, grids, size)
-        self.size = size
         n = particle_count
-        nagg = int(agg.max()) + 1 if (agg >= 0).any() else 0
-        if nagg == 0:
-            raise ValueError("the two-level preconditioner needs at least one particle grid")
         row_ptr = np.asarray(row_ptr, dtype=np.int64)
         col = np.asarray(col, dtype=np.int64)
         rows = np.repeat(np.arange(n), np.diff(row_ptr))
+        budget = band_cholesky_flops(max_unknowns, max_unknowns)
+        while True:
+            agg = patches(particle_count, grids, size)
+            if not (agg >= 0).any():
+                raise ValueError("the two-level preconditioner needs at least one particle "
+                                 "grid")
+            rank, bandwidth = banded_order(agg, rows, col)
+            m = DOF * (int(agg.max()) + 1)
+            kd = min(DOF * (bandwidth + 1) - 1, m - 1)
+            cost = band_cholesky_flops(m, kd) if self.factored else m
+            if cost <= (budget if self.factored else max_unknowns) or size >= largest:
+                break
+            size += 1
+        inside = agg >= 0
+        agg[inside] = rank[agg[inside]]
+        self.size = size
+        self.kd = kd
+        nagg = int(agg.max()) + 1
         ok = (agg[rows] >= 0) & (agg[col] >= 0)
         fine = np.flatnonzero(ok)
         ckey = agg[rows[fine]] * nagg + agg[col[fine]]
@@ -117,9 +176,13 @@ class CoarseSpace:
         self.blocks = ti.Matrix.field(DOF, DOF, float, self.block_count)
         self.centre = ti.Vector.field(3, float, nagg)
         self.radius = ti.field(float, nagg)
-        # A_c⁻¹, or (factored) its Cholesky factor L with Lᵀ mirrored into the upper triangle,
-        # so that both substitutions read rows; active: 0 while there is no coarse correction.
-        self.dense = ti.field(float, (self.m, self.m))
+        # A_c⁻¹ (m × m), or (factored) the columns of its Cholesky factor L within the band,
+        # band[j, k] = L[j + k, j] (m × (kd + 1)); active: 0 while there is no correction.
+        if self.factored:
+            self.band = ti.field(float, (self.m, self.kd + 1))
+            self._band_plan()
+        else:
+            self.dense = ti.field(float, (self.m, self.m))
         self.active = ti.field(ti.i32, ())
         self.rc = ti.field(float, self.m)  # restricted residual Pᵀ r
         self.ec = ti.field(float, self.m)  # coarse correction A_c⁻¹ Pᵀ r
@@ -179,6 +242,61 @@ class CoarseSpace:
         self._centres(x)
         self._assemble(A, x, kind, normal)
         blocks = self.blocks.to_numpy()
+        if not np.isfinite(blocks).all():
+            self._deactivate()  # no system: no correction
+            return
+        if self.factored:
+            self._factor_band(blocks)
+        else:
+            self._invert_dense(blocks)
+
+    def _band_plan(self) -> None:
+        """Where every entry of the coarse blocks goes in LAPACK's lower band storage
+        ab[i − j, j] = ½ (A_c[i, j] + A_c[j, i]) (i ≥ j): its flat position and weight."""
+        p, q = np.meshgrid(np.arange(DOF), np.arange(DOF), indexing="ij")
+        i = DOF * self.block_rows[:, None, None] + p[None]
+        j = DOF * self.block_cols[:, None, None] + q[None]
+        lo, hi = np.minimum(i, j), np.maximum(i, j)
+        self._band_target = ((hi - lo) * self.m + lo).ravel()
+        self._band_weight = np.where(i == j, 1.0, 0.5).ravel()
+        self._band_size = (self.kd + 1) * self.m
+
+    def _factor_band(self, blocks: np.ndarray) -> None:
+        ab = np.bincount(self._band_target, weights=self._band_weight * blocks.ravel(),
+                         minlength=self._band_size).reshape(self.kd + 1, self.m)
+        diag = ab[0].copy()
+        top = float(diag.max())
+        if not top > 0.0:
+            self._deactivate()  # every patch filtered out: no correction
+            return
+        # Unknowns the filter removed (pins, contact normals): decouple them (their columns of
+        # P are zero, or nearly so, and so is their correction).
+        gone = np.flatnonzero(diag <= 1e-12 * top)
+        if len(gone):
+            ab[1:, gone] = 0.0  # their columns below the diagonal ...
+            k = np.arange(1, self.kd + 1)[:, None]
+            c = gone[None, :] - k
+            keep = c >= 0
+            ab[np.broadcast_to(k, c.shape)[keep], c[keep]] = 0.0  # ... and their rows
+            diag[gone] = top
+        eps = REGULARISATION * top
+        ab[0] = diag + eps
+        out = None
+        with _BLAS.limit(limits=1, user_api="blas"):
+            for _ in range(4):
+                out, info = lapack.dpbtrf(ab, lower=1)
+                if info == 0:
+                    break
+                out = None
+                eps *= 1e3
+                ab[0] += eps
+        if out is None:
+            self._deactivate()  # not positive definite: this solve runs on "lines" alone
+            return
+        self.band.from_numpy(np.ascontiguousarray(out.T))
+        self.active[None] = 1
+
+    def _invert_dense(self, blocks: np.ndarray) -> None:
         nagg = self.patch_count
         dense = np.zeros((nagg, DOF, nagg, DOF))
         dense[self.block_rows, :, self.block_cols, :] = blocks
@@ -186,12 +304,10 @@ class CoarseSpace:
         dense = 0.5 * (dense + dense.T)
         diag = np.diag(dense).copy()
         top = float(diag.max())
-        if not top > 0.0 or not np.isfinite(dense).all():
-            self._deactivate()  # every patch filtered out (or no system): no correction
+        if not top > 0.0:
+            self._deactivate()  # every patch filtered out: no correction
             return
-        # Unknowns the filter removed (pins, contact normals): decouple them (their columns of
-        # P are zero, or nearly so, and so is their correction).
-        gone = diag <= 1e-12 * top
+        gone = diag <= 1e-12 * top  # decoupled, as in _factor_band
         dense[gone, :] = 0.0
         dense[:, gone] = 0.0
         diag[gone] = top
@@ -201,7 +317,7 @@ class CoarseSpace:
         with _BLAS.limit(limits=1, user_api="blas"):
             for _ in range(4):
                 out, info = lapack.dpotrf(dense, lower=1, clean=1)
-                if info == 0 and not self.factored:
+                if info == 0:
                     out, info = lapack.dpotri(out, lower=1)
                 if info == 0:
                     break
@@ -211,21 +327,14 @@ class CoarseSpace:
         if out is None:
             self._deactivate()  # not positive definite: this solve runs on "lines" alone
             return
-        self.dense.from_numpy(out)
-        self._mirror()
+        out = np.tril(out)
+        self.dense.from_numpy(out + np.tril(out, -1).T)
         self.active[None] = 1
 
     def _deactivate(self) -> None:
         """No coarse correction until the next successful build (ec stays 0)."""
         self.active[None] = 0
         self.ec.fill(0.0)
-
-    @ti.kernel
-    def _mirror(self):
-        """Copy the lower triangle of ``dense`` into the upper one."""
-        for p in range(self.m):
-            for q in range(p):
-                self.dense[q, p] = self.dense[p, q]
 
     @ti.func
     def restrict_and_solve(self, r: ti.template(), x: ti.template(), kind: ti.template(),
@@ -243,17 +352,19 @@ class CoarseSpace:
         mm = self.m if on else 0
         if ti.static(self.factored):
             for _ in range(1 if on else 0):  # one serial task: L y = rc, then Lᵀ ec = y
-                for p in range(self.m):
-                    acc = self.rc[p]
-                    for q in range(p):
-                        acc -= self.dense[p, q] * self.ec[q]
-                    self.ec[p] = acc / self.dense[p, p]
-                for t in range(self.m):
+                for q in range(self.m):
+                    self.ec[q] = self.rc[q]
+                for q in range(self.m):  # column by column: y_q, then take it from below
+                    yq = self.ec[q] / self.band[q, 0]
+                    self.ec[q] = yq
+                    for k in range(1, ti.min(self.kd, self.m - 1 - q) + 1):
+                        self.ec[q + k] -= self.band[q, k] * yq
+                for t in range(self.m):  # row by row of Lᵀ, from the last
                     p = self.m - 1 - t
                     acc = self.ec[p]
-                    for q in range(p + 1, self.m):
-                        acc -= self.dense[p, q] * self.ec[q]
-                    self.ec[p] = acc / self.dense[p, p]
+                    for k in range(1, ti.min(self.kd, self.m - 1 - p) + 1):
+                        acc -= self.band[p, k] * self.ec[p + k]
+                    self.ec[p] = acc / self.band[p, 0]
         else:
             for p in range(mm):
                 acc = 0.0

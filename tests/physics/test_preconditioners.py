@@ -140,21 +140,26 @@ def test_one_launch_solve_is_the_per_iteration_solve(small, name):
         assert np.abs(dv_one - dv_per).max() <= tol * np.abs(dv_per).max()
 
 
-def test_coarse_solve_by_factor_is_the_solve_by_inverse(small):
-    """The coarse level applied by Cholesky substitutions (CPU) and by its inverse (GPU path)
-    give the same preconditioner, and the coarse level does change it."""
+def test_coarse_solve_by_factor_is_the_solve_by_inverse():
+    """The coarse level applied by banded Cholesky substitutions (CPU) and by its inverse (GPU
+    path) give the same preconditioner, and the coarse level does change it. 24×24 particles
+    in 4×4 patches: 36 patches, A_c banded (reverse Cuthill–McKee) well inside its size."""
     from physics.linalg.coarse import CoarseSpace
 
-    model, state, _ = small
+    model, state = _draped(24, 0.6, seed=4)
     pattern = (model.system.row_ptr.to_numpy(), model.system.col.to_numpy())
+    _solver(model, "block-jacobi").assemble(state, Control(), H)
     r = np.random.default_rng(3).standard_normal((model.particle_count, 3))
     out = {}
     for factored in (True, False):
         pcg = _solver(model, "two-level").pcg
-        pcg.coarse = CoarseSpace(model.particle_count, model.grids, *pattern,
+        pcg.coarse = CoarseSpace(model.particle_count, model.grids, *pattern, size=4,
                                  factored=factored)
         out[factored] = pcg.apply_preconditioner(model.system, r, state.cons_kind,
                                                  state.cons_normal, positions=state.x)
+        assert pcg.coarse.patch_count == 36
+        if factored:
+            assert pcg.coarse.kd < pcg.coarse.m // 3
     lines = _solver(model, "lines").pcg.apply_preconditioner(
         model.system, r, state.cons_kind, state.cons_normal)
     scale = np.abs(out[False]).max()
