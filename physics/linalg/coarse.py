@@ -8,17 +8,17 @@ velocities [m/s]); filtered, P_i = S_i [I | −[(x_i − x̄_I)/ρ_I]×]. The co
     A_c = Pᵀ (S A S) P
 
 is rebuilt every solve (A changes every step): a Taichi gather over the fine blocks of each
-coarse 6×6 block (no atomics); numpy scatters it into a dense matrix, decouples the unknowns
-the filter removed, adds 1e-10 of the largest diagonal entry and factors it. On a CPU backend
-("factored") the patches are numbered so that A_c is banded and LAPACK's banded Cholesky
-(pbtrf) factors it (in LAPACK's band storage, filled by one bincount; about m·kd² multiply-
-adds for half-bandwidth kd); elsewhere it is inverted densely (potrf + potri on one thread:
-3.2 ms for 384 coarse unknowns on this 2-core machine, and 1.7 ms of numpy to make the inverse
-symmetric). Should that fail, the solve runs without the coarse correction ("lines" alone).
-Applying A_c⁻¹ in the CG loop is a restriction (a gather per patch), the coarse solve and a
-prolongation (a gather per particle). The coarse solve is a forward and a backward
-substitution in the band (serial; 2·m·kd multiply-adds) or a dense matrix-vector product
-parallel over rows (m²).
+coarse 6×6 block (no atomics); numpy scatters it into a matrix, decouples the unknowns the
+filter removed, adds 1e-10 of the largest diagonal entry and factors it. On a CPU backend
+("factored") the patches are numbered so that A_c is banded, the matrix is LAPACK's band
+storage (filled by one bincount) and the banded Cholesky pbtrf factors it (about m·kd²
+multiply-adds for half-bandwidth kd); elsewhere it is dense and inverted (potrf + potri on
+one thread: 3.2 ms for 384 coarse unknowns on this 2-core machine, and 1.7 ms of numpy to
+make the inverse symmetric). Should that fail, the solve runs without the coarse correction
+("lines" alone). Applying A_c⁻¹ in the CG loop is a restriction (a gather per patch), the
+coarse solve and a prolongation (a gather per particle). The coarse solve is a forward and a
+backward substitution in the band (serial; 2·m·kd multiply-adds) or a dense matrix-vector
+product parallel over rows (m²).
 """
 
 import numpy as np
