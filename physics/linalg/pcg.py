@@ -4,7 +4,9 @@ Solves A Δv = b for a :class:`physics.linalg.bsr.BlockSparseMatrix` where each 
 velocity change is filtered by S_i: identity (free), I − nnᵀ (contact along normal n) or 0
 (pinned) — Baraff & Witkin 1998, "Large steps in cloth simulation", §5.3 (modified PCG).
 Stops when ‖S(b − AΔv)‖ ≤ tol·‖S b‖ or at the iteration cap; reports both.
-All vectors live in fields allocated once; reductions accumulate in float64.
+All vectors live in fields allocated once; reductions accumulate in float64. On a CPU backend
+the whole solve is one kernel launch (serial loops); elsewhere each iteration is one launch
+of parallel loops.
 """
 
 
