@@ -14,17 +14,18 @@ trap 'rm -rf "$LOGS"' EXIT
 # group name | pytest arguments
 HEAVY=(tests/app/test_pipeline.py tests/app/test_pipeline_garments.py)
 SEWING=(tests/app/test_garmentcode_sewing.py)
-# (wall times on the 2-core CI machine, one thread each: pipeline 8.6 min, GarmentCode
-# sewing 5.4, garments 1.7, app 3.8, collision 2.1, lab 3.9, physics 6.1)
+# (wall times on this 2-core machine on a slow day, 2026-12-18, one thread each: pipeline
+# 16.0 min, GarmentCode sewing 5.6, garments 3.6, app 5.4, collision 2.8, lab 3.4, physics
+# 6.9: lane A 21.6, lane B 22.1)
 lane_a=(
     "pipeline|${HEAVY[*]}"
-    "collision|tests/physics/collision"
 )
 lane_b=(
     "garments|tests/garments"
     "app|tests/app $(printf -- '--ignore=%s ' "${HEAVY[@]}" "${SEWING[@]}")"
     "lab|tests/physics/lab"
     "physics|tests/physics --ignore=tests/physics/collision --ignore=tests/physics/lab"
+    "collision|tests/physics/collision"
 )
 # the GarmentCode sewing runs join the shorter lane when they exist
 if [ -e "${SEWING[0]}" ]; then lane_a+=("garmentcode-sewing|${SEWING[*]}"); fi
