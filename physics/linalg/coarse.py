@@ -100,6 +100,20 @@ def band_cholesky_flops(m: int, kd: int) -> float:
     return m * w * w * (1.0 - 2.0 * w / (3.0 * m))
 
 
+def _factor_regularised(factor, raise_diagonal, eps: float):
+    """``factor()`` (a LAPACK call returning (result, info)) on one BLAS thread; where it
+    fails, the diagonal is raised by eps·10³, then by eps·10⁶ more, … (three retries).
+    Returns the result, or None if every try failed."""
+    with _BLAS.limit(limits=1, user_api="blas"):
+        for _ in range(4):
+            out, info = factor()
+            if info == 0:
+                return out
+            eps *= 1e3
+            raise_diagonal(eps)
+    return None
+
+
 @ti.data_oriented
 class CoarseSpace:
     """Rigid patch motions as the coarse level (see the module docstring).
@@ -281,15 +295,11 @@ class CoarseSpace:
             diag[gone] = top
         eps = REGULARISATION * top
         ab[0] = diag + eps
-        out = None
-        with _BLAS.limit(limits=1, user_api="blas"):
-            for _ in range(4):
-                out, info = lapack.dpbtrf(ab, lower=1)
-                if info == 0:
-                    break
-                out = None
-                eps *= 1e3
-                ab[0] += eps
+
+        def raise_diagonal(e: float) -> None:
+            ab[0] += e
+
+        out = _factor_regularised(lambda: lapack.dpbtrf(ab, lower=1), raise_diagonal, eps)
         if out is None:
             self._deactivate()  # not positive definite: this solve runs on "lines" alone
             return
@@ -313,17 +323,15 @@ class CoarseSpace:
         diag[gone] = top
         eps = REGULARISATION * top
         dense[np.diag_indices(self.m)] = diag + eps
-        out = None
-        with _BLAS.limit(limits=1, user_api="blas"):
-            for _ in range(4):
-                out, info = lapack.dpotrf(dense, lower=1, clean=1)
-                if info == 0:
-                    out, info = lapack.dpotri(out, lower=1)
-                if info == 0:
-                    break
-                out = None
-                eps *= 1e3
-                dense[np.diag_indices(self.m)] += eps
+
+        def invert():
+            chol, info = lapack.dpotrf(dense, lower=1, clean=1)
+            return lapack.dpotri(chol, lower=1) if info == 0 else (chol, info)
+
+        def raise_diagonal(e: float) -> None:
+            dense[np.diag_indices(self.m)] += e
+
+        out = _factor_regularised(invert, raise_diagonal, eps)
         if out is None:
             self._deactivate()  # not positive definite: this solve runs on "lines" alone
             return
@@ -349,7 +357,6 @@ class CoarseSpace:
                 acc += self.basis(i, x, kind, normal).transpose() @ r[i]
             for d in ti.static(range(DOF)):
                 self.rc[DOF * a + d] = acc[d]
-        mm = self.m if on else 0
         if ti.static(self.factored):
             for _ in range(1 if on else 0):  # one serial task: L y = rc, then Lᵀ ec = y
                 for q in range(self.m):
@@ -366,6 +373,7 @@ class CoarseSpace:
                         acc -= self.band[p, k] * self.ec[p + k]
                     self.ec[p] = acc / self.band[p, 0]
         else:
+            mm = self.m if on else 0
             for p in range(mm):
                 acc = 0.0
                 for q in range(self.m):
