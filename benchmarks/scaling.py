@@ -105,6 +105,8 @@ def main(argv=None) -> int:
     parser.add_argument("--repeat", type=int, default=1, help="timed runs per N (medians)")
     parser.add_argument("--substeps", type=int, default=None)
     parser.add_argument("--arch", default="cpu")
+    parser.add_argument("--threads", default="one", choices=("one", "all"),
+                        help="CPU threads: one (default, as drapesim bench) or all cores")
     parser.add_argument("--out", default=str(ROOT / "benchmarks" / "out"))
     args = parser.parse_args(argv)
     sizes = args.n or list(DEFAULT_N) + ([LARGE_N] if physical_memory() >= LARGE_N_MIN_MEMORY
@@ -113,7 +115,7 @@ def main(argv=None) -> int:
     from app.arch import init_taichi
     from app.bench import BenchOptions, run_scene
 
-    init_taichi(args.arch)
+    init_taichi(args.arch, deterministic=args.threads == "one")
     rows = []
     print(f"{'N':>5} {'particles':>9} {'ms/step':>9} {'forces':>8} {'CG':>8} {'collis.':>8} "
           f"{'other':>7} {'CG its':>7} {'wall/sim s':>10} {'pen. mm':>8} {'on':>5}")

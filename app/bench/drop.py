@@ -14,6 +14,7 @@ import numpy as np
 from app.bench.result import BenchOptions, BenchResult
 from app.bench.scenes import register_scene, summarize_runs, timed_steps
 from app.errors import UserError
+from app.scene import SimulationSpec
 
 CLOTH_SIZE = 1.0  # [m]
 CLOTH_HEIGHT = 0.55  # [m]
@@ -30,10 +31,11 @@ DEFAULT_N = 64
 DEFAULT_SUBSTEPS = 1
 WARMUP_STEPS = 2  # compile every kernel; the cloth is still in free fall far above the sphere
 ON_SPHERE_GAP = 5e-3  # the particle over the sphere's top rests within this of it [m]
-#: CG preconditioner of the scene (physics.linalg.pcg): "two-level", as the garment pipeline.
-#: Block Jacobi (the physics default) reaches the 10⁻⁵ residual only within its 500-iteration
-#: cap in a few steps after the impact at N = 64; two-level converges in 95.5 (median).
-DEFAULT_PRECONDITIONER = "two-level"
+#: The solve stops as ``drapesim simulate`` stops (app.scene.SimulationSpec: relative residual
+#: 10⁻³, or a residual force under 1 % of each particle's weight, at most 300 iterations, the
+#: two-level preconditioner), so that the scene times the solver users run. The physics
+#: default, 10⁻⁵ and no force criterion, took 105 iterations per step (median) at N = 64
+#: against 20–30 (``--tolerance 1e-5 --force-tolerance 0`` gives it back).
 #: Step-size control of the solver (physics ImplicitEuler ``max_strain_change``): a step in
 #: which a thread's strain changes by more than this is taken as two half steps (at most
 #: three halvings). At impact the cloth falls 4 cm per step past the rim of its contact
@@ -52,8 +54,10 @@ def drop_positions(n: int) -> tuple[np.ndarray, np.ndarray]:
     return rest, pos
 
 
-def build_drop(n: int, *, force_tolerance: float = 0.0, preconditioner: str | None = None):
-    """(model, integrator, state, control, colliders) of the drop scene."""
+def build_drop(n: int, *, tolerance: float | None = None, force_tolerance: float | None = None,
+               preconditioner: str | None = None):
+    """(model, integrator, state, control, colliders) of the drop scene; solver settings not
+    given are ``drapesim simulate``'s (app.scene.SimulationSpec)."""
     from physics.builder import ClothBuilder
     from physics.collision import attach_colliders, make_colliders
     from physics.control import Control
@@ -61,14 +65,19 @@ def build_drop(n: int, *, force_tolerance: float = 0.0, preconditioner: str | No
     from physics.integrators import make_integrator
     from physics.material import Material
 
+    spec = SimulationSpec()
     material = Material.from_fabric(get_fabric("cotton"))
     builder = ClothBuilder(material)
     rest, pos = drop_positions(n)
     builder.add_grid(rest, pos, (n, n))
     model = builder.finalize()
-    integ = make_integrator("implicit", model, force_tolerance=force_tolerance,
-                            preconditioner=preconditioner or DEFAULT_PRECONDITIONER,
-                            max_strain_change=MAX_STRAIN_CHANGE)
+    integ = make_integrator(
+        "implicit", model,
+        tolerance=spec.cg_tolerance if tolerance is None else tolerance,
+        force_tolerance=spec.cg_force_tolerance if force_tolerance is None else force_tolerance,
+        max_iterations=spec.cg_max_iterations,
+        preconditioner=preconditioner or spec.cg_preconditioner,
+        max_strain_change=MAX_STRAIN_CHANGE)
     colliders = make_colliders(model, [
         {"kind": "sphere", "center": SPHERE_CENTRE, "radius": SPHERE_RADIUS},
         {"kind": "self"},
@@ -140,7 +149,8 @@ def drop(options: BenchOptions) -> BenchResult:
     steps = int(round(SIMULATED * FPS)) * substeps
     t0 = time.perf_counter()
     model, integ, state, control, colliders = build_drop(
-        n, force_tolerance=options.force_tolerance, preconditioner=options.preconditioner)
+        n, tolerance=options.tolerance, force_tolerance=options.force_tolerance,
+        preconditioner=options.preconditioner)
     for _ in range(WARMUP_STEPS):
         integ.step(state, control, dt)
     state.x.to_numpy()
@@ -171,8 +181,9 @@ def drop(options: BenchOptions) -> BenchResult:
              "final_max_speed_m_s": float(np.linalg.norm(v, axis=1).max()),
              "halved_steps": int(np.median(halved)),
              "max_strain_change": MAX_STRAIN_CHANGE,
-             "force_tolerance": options.force_tolerance,
-             "preconditioner": options.preconditioner or DEFAULT_PRECONDITIONER}
+             "cg_tolerance": integ.pcg.tolerance,
+             "force_tolerance": integ.force_tolerance,
+             "preconditioner": integ.pcg.preconditioner}
     return summarize_runs("drop", runs, particles=model.particle_count,
                           triangles=len(model.triangles_np), dt=dt, substeps=substeps,
                           compile_s=compile_s, extra=extra)

@@ -37,6 +37,10 @@ def _setup(scene_name: str, options: BenchOptions):
         scene.simulation.spacing = options.spacing
     if options.preconditioner is not None:
         scene.simulation.cg_preconditioner = options.preconditioner
+    if options.tolerance is not None:
+        scene.simulation.cg_tolerance = options.tolerance
+    if options.force_tolerance is not None:
+        scene.simulation.cg_force_tolerance = options.force_tolerance
     scene = scene.validate()
     if scene_name == "viewer":
         from app.pipeline.live import apply_quality

@@ -21,8 +21,11 @@ class BenchOptions:
     spacing : particle spacing [m] (scenes built from patterns; None: default)
     substeps : solver steps per output frame (None: scene default)
     repeat : timed runs of the whole scene (the figures are medians over runs)
+    tolerance : relative CG residual at which the solve stops (None: as ``drapesim simulate``
+        stops, app.scene.SimulationSpec.cg_tolerance)
     force_tolerance : CG stop on the residual force per particle as a fraction of its weight
-        (physics ImplicitEuler ``force_tolerance``; 0: the relative tolerance alone, default)
+        (physics ImplicitEuler ``force_tolerance``; 0: the relative tolerance alone; None: as
+        ``drapesim simulate``, SimulationSpec.cg_force_tolerance)
     preconditioner : CG preconditioner (physics.linalg.pcg.PRECONDITIONERS; None: default)
     quality : the viewer scene's quality (app.pipeline.live.QUALITIES: "live", the viewer's
         default, or "full", the offline settings)
@@ -32,7 +35,8 @@ class BenchOptions:
     spacing: float | None = None
     substeps: int | None = None
     repeat: int = 1
-    force_tolerance: float = 0.0
+    tolerance: float | None = None
+    force_tolerance: float | None = None
     preconditioner: str | None = None
     quality: str = "live"
 

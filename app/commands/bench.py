@@ -17,6 +17,7 @@ from pathlib import Path
 
 from app.arch import ARCH_CHOICES, init_taichi
 from app.errors import UserError
+from app.scene import SimulationSpec
 from physics.linalg.pcg import PRECONDITIONERS
 
 SCENE_CHOICES = ("drop", "dress", "viewer")
@@ -36,9 +37,14 @@ def register(sub) -> None:
                    help="solver steps per output frame (drop: default 1, halved where the "
                         "step-size control needs it)")
     p.add_argument("--repeat", type=int, default=1, help="timed runs; figures are medians")
-    p.add_argument("--force-tolerance", type=float, default=0.0, metavar="EPS",
-                   help="drop: also stop CG when the residual force per particle is below EPS "
-                        "times its weight (default 0: the solver's relative tolerance alone)")
+    p.add_argument("--tolerance", type=float, default=None, metavar="REL",
+                   help="stop CG at this relative residual (default: as drapesim simulate, "
+                        f"{SimulationSpec.cg_tolerance:g}; the physics default is 1e-5)")
+    p.add_argument("--force-tolerance", type=float, default=None, metavar="EPS",
+                   help="also stop CG when the residual force per particle is below EPS "
+                        "times its weight (default: as drapesim simulate, "
+                        f"{SimulationSpec.cg_force_tolerance:g}; 0: the relative residual "
+                        "alone)")
     p.add_argument("--arch", default="cpu", choices=ARCH_CHOICES)
     p.add_argument("--precision", default="f64", choices=("f64", "f32"),
                    help="float type of the fields (default f64)")
@@ -59,11 +65,14 @@ def run(args) -> int:
 
     if args.spacing is not None and not args.spacing > 0:
         raise UserError("--spacing must be positive")
-    if not 0.0 <= args.force_tolerance < 1.0:
+    if args.tolerance is not None and not 0.0 < args.tolerance <= 0.1:
+        raise UserError("--tolerance must be within (0, 0.1]")
+    if args.force_tolerance is not None and not 0.0 <= args.force_tolerance < 1.0:
         raise UserError("--force-tolerance must be within [0, 1)")
     init_taichi(args.arch, precision=args.precision, deterministic=args.threads == "one")
     options = BenchOptions(n=args.n, spacing=args.spacing, substeps=args.substeps,
-                           repeat=args.repeat, force_tolerance=args.force_tolerance,
+                           repeat=args.repeat, tolerance=args.tolerance,
+                           force_tolerance=args.force_tolerance,
                            preconditioner=args.preconditioner, quality=args.quality)
     result = run_scene(args.scene, options)
     result.extra["arch"] = args.arch
