@@ -18,6 +18,7 @@ Example::
     [fabric]
     preset = "cotton"
     kes = { B_warp = 0.12 }   # KES units, replacing the preset's values
+    hysteresis = "viscous"  # or "friction": 2HB as a slider per bending node
 
     [body]
     mannequin = "builtin"   # or: mesh = "body.obj", units = "cm", up = "y"
@@ -65,10 +66,13 @@ class GarmentSpec:
 
 @dataclass
 class FabricSpec:
-    """A fabric preset (``drapesim fabrics`` lists them) and KES values replacing its own."""
+    """A fabric preset (``drapesim fabrics`` lists them), KES values replacing its own, and how
+    the bending hysteresis 2HB enters the model (physics.material.HYSTERESIS_MODELS:
+    ``viscous``, a damping, or ``friction``, a slider per bending node that holds creases)."""
 
     preset: str = "cotton"
     kes: dict = field(default_factory=dict)
+    hysteresis: str = "viscous"
 
 
 @dataclass
@@ -191,6 +195,11 @@ class Scene:
             raise UserError(f"scene: simulation.spacing = {s.spacing} m is finer than 4 mm; "
                             "that many particles will not finish")
         _positive("simulation.dt", s.dt, hi=0.1)
+        from physics.material import HYSTERESIS_MODELS
+
+        if self.fabric.hysteresis not in HYSTERESIS_MODELS:
+            raise UserError(f"scene: fabric.hysteresis must be one of "
+                            f"{', '.join(HYSTERESIS_MODELS)}, got {self.fabric.hysteresis!r}")
         _positive("simulation.cg_tolerance", s.cg_tolerance, hi=0.1)
         if not (isinstance(s.cg_force_tolerance, float) and 0 <= s.cg_force_tolerance <= 1):
             raise UserError("scene: simulation.cg_force_tolerance must be within [0, 1]")

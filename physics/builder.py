@@ -12,6 +12,7 @@ import numpy as np
 
 from physics.errors import PhysicsInputError
 from physics.forces.bending import BendingForce
+from physics.forces.bending_friction import BendingFriction
 from physics.forces.seam import SeamBendingForce
 from physics.forces.shear import ShearForce
 from physics.forces.stretch import StretchForce
@@ -47,6 +48,7 @@ class ClothBuilder:
         self._stretch: list[tuple] = []
         self._shear: list[tuple] = []
         self._bend: list[tuple] = []
+        self._bend_friction: list[tuple] = []
         self._pins: list[np.ndarray] = []
         self._seams: list[tuple[str, np.ndarray]] = []
         self._seam_bend: list[tuple] = []
@@ -114,9 +116,15 @@ class ClothBuilder:
             self._shear.append((np.stack([o, a, b], 1), np.arccos(np.clip(cosang, -1, 1)),
                                 m.shear * corner_area))
 
-        # Bending: triples along both thread directions.
-        for a, b, c in ((ids[:, :-2], ids[:, 1:-1], ids[:, 2:]),
-                        (ids[:-2, :], ids[1:-1, :], ids[2:, :])):
+        # Bending: triples along both thread directions, with the particles across each
+        # triple's middle (one-sided on the edge) for the bending friction's frame.
+        rr, cc = np.indices((rows, cols))
+        across_u = (ids[np.maximum(rr[:, 1:-1] - 1, 0), cc[:, 1:-1]],
+                    ids[np.minimum(rr[:, 1:-1] + 1, rows - 1), cc[:, 1:-1]])
+        across_v = (ids[rr[1:-1, :], np.maximum(cc[1:-1, :] - 1, 0)],
+                    ids[rr[1:-1, :], np.minimum(cc[1:-1, :] + 1, cols - 1)])
+        for a, b, c, (d, e) in ((ids[:, :-2], ids[:, 1:-1], ids[:, 2:], across_u),
+                                (ids[:-2, :], ids[1:-1, :], ids[2:, :], across_v)):
             if a.size == 0:
                 continue
             fa, fb, fc = (flat[t.ravel() - off] for t in (a, b, c))
@@ -126,6 +134,14 @@ class ClothBuilder:
             k = rigidity * node_area.ravel()[b.ravel() - off] / lbar ** 2
             self._bend.append((np.stack([a.ravel(), b.ravel(), c.ravel()], 1), k,
                                m.damping_bending * 4.0 * k / lbar ** 2))
+            if m.has_bending_friction:
+                hb = m.bending_friction_warp * cos2 + m.bending_friction_weft * sin2
+                kappa_y = m.friction_yield_curvature
+                self._bend_friction.append((
+                    np.stack([a.ravel(), b.ravel(), c.ravel()], 1),
+                    np.stack([d.ravel(), e.ravel()], 1),
+                    hb / kappa_y * node_area.ravel()[b.ravel() - off] / lbar ** 2,
+                    kappa_y * lbar))
 
         tri = np.concatenate([np.stack([i00, i10, i11], 1), np.stack([i00, i11, i01], 1)])
         self._tris.append(tri)
@@ -233,6 +249,9 @@ class ClothBuilder:
         shear = ShearForce(h_idx, h_phi, h_k, m.damping_shear)
         bending = BendingForce(b_idx, b_k, b_c)
         forces = [stretch, shear, bending]
+        if self._bend_friction:
+            forces.append(BendingFriction(*(cat(self._bend_friction, i, s) for i, s in
+                                            enumerate([(0, 3), (0, 2), (0,), (0,)]))))
         seams = None
         if self._seams:
             pairs = np.concatenate([p for _, p in self._seams])

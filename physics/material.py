@@ -13,6 +13,15 @@ import numpy as np
 from physics.errors import PhysicsInputError
 
 DEFAULT_AIR_DRAG = 0.2  # [kg/(m²·s)] linearised normal air drag ρ·C_d·v_ref/2 (1.2·1·0.33/2)
+#: Yield curvature κ_y = HB/K_f of the bending friction [1/m] (0.1 cm⁻¹): how sharp the corners
+#: of the bending loop are. KES-FB2 does not give it; it only has to stay well below the
+#: 0.5 cm⁻¹ from which KES fits B, so that both branches have the slope B there.
+DEFAULT_YIELD_CURVATURE = 10.0
+#: How the KES bending hysteresis 2HB enters the model (Material.from_fabric): "viscous", a
+#: damping rate tuned to give 2HB at the reference frequency (vanishes at rest), or
+#: "friction", a Coulomb slider per bending node (physics.forces.bending_friction: the loop
+#: at any rate, and held creases).
+HYSTERESIS_MODELS = ("viscous", "friction")
 
 
 def stretch_damping_time(damping_stretch: float, stretch_loss: float, stiffness, mass):
@@ -52,6 +61,9 @@ class Material:
         solve sees and slow CG for no visible effect.
     air_drag : float, normal air drag per area [kg/(m²·s)]
     friction_static, friction_kinetic : float, Coulomb coefficients against the body [-]
+    bending_friction_warp, bending_friction_weft : float, frictional bending moment per unit
+        width HB = 2HB/2 [N] (physics.forces.bending_friction; 0: none)
+    friction_yield_curvature : float, κ_y [1/m]: the friction's spring K_f = HB/κ_y
     """
 
     area_density: float
@@ -68,6 +80,9 @@ class Material:
     air_drag: float = DEFAULT_AIR_DRAG
     friction_static: float = 0.5
     friction_kinetic: float = 0.4
+    bending_friction_warp: float = 0.0
+    bending_friction_weft: float = 0.0
+    friction_yield_curvature: float = DEFAULT_YIELD_CURVATURE
 
     def __post_init__(self) -> None:
         for name in ("area_density", "thickness", "bending_warp", "bending_weft", "shear"):
@@ -78,11 +93,31 @@ class Material:
             fm, emt, n, alpha = getattr(self, name)
             if min(fm, emt, n) <= 0 or not 0 <= alpha < 1:
                 raise PhysicsInputError(f"material {name} law {getattr(self, name)} is invalid")
+        for name in ("bending_friction_warp", "bending_friction_weft"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value < 0:
+                raise PhysicsInputError(f"material {name} must be >= 0, got {value}")
+        if not np.isfinite(self.friction_yield_curvature) or self.friction_yield_curvature <= 0:
+            raise PhysicsInputError("material friction_yield_curvature must be positive, got "
+                                    f"{self.friction_yield_curvature}")
+
+    @property
+    def has_bending_friction(self) -> bool:
+        """Whether the builder adds the frictional bending hysteresis."""
+        return self.bending_friction_warp > 0.0 or self.bending_friction_weft > 0.0
 
     @classmethod
-    def from_fabric(cls, fabric, **overrides) -> Material:
+    def from_fabric(cls, fabric, *, hysteresis: str = "viscous", **overrides) -> Material:
         """Material of a :class:`physics.fabric.Fabric` (KES-F converted to SI); its damping
-        is ``fabric.damping`` as it is (the one place ``drapesim fabrics`` reads it from)."""
+        is ``fabric.damping`` as it is (the one place ``drapesim fabrics`` reads it from).
+
+        ``hysteresis`` (HYSTERESIS_MODELS): "viscous" (default) keeps the bending damping
+        that stands in for 2HB; "friction" puts 2HB into a frictional bending moment
+        HB = 2HB/2 instead and drops that damping (it would count the loop twice).
+        """
+        if hysteresis not in HYSTERESIS_MODELS:
+            raise PhysicsInputError(f"unknown hysteresis model {hysteresis!r}; choose one of "
+                                    f"{', '.join(HYSTERESIS_MODELS)}")
         def law(direction):
             t = fabric.tensile(direction)
             return (float(t.fm), float(t.emt), float(t.exponent), float(t.alpha))
@@ -104,5 +139,9 @@ class Material:
             friction_static=fabric.friction[0],
             friction_kinetic=fabric.friction[1],
         )
+        if hysteresis == "friction":
+            values.update(damping_bending=0.0,
+                          bending_friction_warp=0.5 * fabric.bending_hysteresis("warp"),
+                          bending_friction_weft=0.5 * fabric.bending_hysteresis("weft"))
         values.update(overrides)
         return cls(**values)

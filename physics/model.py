@@ -59,6 +59,9 @@ class ClothModel:
         self.shear = shear
         self.bending = bending
         self.forces = [stretch, shear, bending] + list(extra_forces or [])
+        # Forces with internal state (the bending friction's slider): reset with every fresh
+        # state, updated after every accepted step.
+        self.stateful_forces = [f for f in self.forces if hasattr(f, "after_step")]
         self.seams = seams
         self.system = system
         self.grids = list(grids or [])
@@ -70,7 +73,30 @@ class ClothModel:
         s.x_prev.from_numpy(self.initial_positions)
         kinds = np.where(self.pinned_np, FIXED, 0).astype(np.int32)
         s.cons_kind.from_numpy(kinds)
+        self.reset_forces(s.x)
         return s
+
+    def reset_forces(self, x) -> None:
+        """Put the forces' internal state back to its start at positions ``x`` [m] (a scene
+        restarted from its first pose)."""
+        for force in self.stateful_forces:
+            force.reset(x)
+
+    def after_step(self, x) -> None:
+        """Let stateful forces take the accepted step's positions ``x`` [m] into account."""
+        for force in self.stateful_forces:
+            force.after_step(x)
+
+    def defer_commits(self, deferred: bool) -> None:
+        """Quasi-static loading: stateful forces keep their history until :meth:`commit_forces`
+        (physics.forces.bending_friction.BendingFriction.commit) instead of after each step."""
+        for force in self.stateful_forces:
+            force.commit_each_step = not deferred
+
+    def commit_forces(self, x) -> None:
+        """Make positions ``x`` [m] the stateful forces' history (after a settled increment)."""
+        for force in self.stateful_forces:
+            force.commit(x)
 
     @property
     def total_mass(self) -> float:

@@ -32,6 +32,7 @@ from app.arch import ARCH_CHOICES, init_taichi
 from app.commands.fabrics import _write_json
 from app.errors import UserError
 from physics.fabric import KES, Fabric, get_fabric
+from physics.material import HYSTERESIS_MODELS
 
 DEFAULT_SPACING = 0.005
 """Particle spacing [m] of the cantilever strips when ``--spacing`` is not given."""
@@ -117,6 +118,10 @@ def _common_arguments(parser: argparse.ArgumentParser, spacing: float, picture: 
     parser.add_argument("--png", type=Path, metavar="FILE", help=f"write {picture} (PNG)")
     parser.add_argument("--arch", choices=ARCH_CHOICES, default="cpu",
                         help="Taichi backend (default cpu)")
+    parser.add_argument("--hysteresis", choices=HYSTERESIS_MODELS, default="viscous",
+                        help="how 2HB enters the model: viscous (default; a damping that "
+                             "gives 2HB at the KES rate and vanishes at rest) or friction "
+                             "(a slider per bending node: the loop at any rate)")
 
 
 def _no_test(parser: argparse.ArgumentParser) -> int:
@@ -193,7 +198,7 @@ def run_cantilever(args: argparse.Namespace) -> int:
     from physics.lab.cantilever import DIRECTIONS, bending_lengths_from_overhang
     from physics.material import Material
 
-    material = Material.from_fabric(fabric)
+    material = Material.from_fabric(fabric, hysteresis=args.hysteresis)
     report = bending_lengths_from_overhang(material, [(d, spacing) for d in DIRECTIONS],
                                            rounds=CANTILEVER_ROUNDS)
     figures = {r.direction: {
@@ -211,6 +216,7 @@ def run_cantilever(args: argparse.Namespace) -> int:
     if args.json is not None:
         payload: dict[str, Any] = {
             "test": "cantilever", "fabric": fabric.name, "spacing_m": spacing,
+            "hysteresis": args.hysteresis,
             "target_angle_deg": 41.5, "kes": fabric.kes.to_dict(),
             "defaults_used": defaults, **figures,
             "cg_iterations": {"mean": float(its.mean()), "max": int(its.max())},
@@ -315,7 +321,8 @@ def run_drape(args: argparse.Namespace) -> int:
     from physics.material import Material
 
     options = {} if DRAPE_MAX_STEPS is None else {"max_steps": DRAPE_MAX_STEPS}
-    result = simulate_drape(Material.from_fabric(fabric), spacing=args.spacing,
+    result = simulate_drape(Material.from_fabric(fabric, hysteresis=args.hysteresis),
+                            spacing=args.spacing,
                             runs=args.runs, specimen_diameter=diameter, **options)
     figures = drape_figures(result)
     print(format_drape(fabric.name, args.spacing, figures, defaults))
@@ -325,6 +332,7 @@ def run_drape(args: argparse.Namespace) -> int:
           f"max {its.max()}")
     if args.json is not None:
         payload = {"test": "drape", "fabric": fabric.name, "spacing_m": args.spacing,
+                   "hysteresis": args.hysteresis,
                    "kes": fabric.kes.to_dict(), "defaults_used": defaults, **figures,
                    "steps": result.steps, "settled": result.settled,
                    "cg_iterations": {"mean": float(its.mean()), "max": int(its.max())}}
@@ -441,6 +449,7 @@ KES_NOTES = {
     "2HG5": "damping only: viscous loop at the KES rate = {v}",
     "2HB": "damping only: viscous loop at the KES rate = {v}",
 }
+KES_FRICTION_NOTE = "bending friction (a slider per node, HB = 2HB/2)"
 
 
 def run_kes(args: argparse.Namespace) -> int:
@@ -449,7 +458,8 @@ def run_kes(args: argparse.Namespace) -> int:
     init_taichi(args.arch)
     from physics.lab.kes import run_kes as simulate_kes
 
-    report = simulate_kes(fabric, spacing=args.spacing, steps=KES_QUARTER_STEPS)
+    report = simulate_kes(fabric, spacing=args.spacing, steps=KES_QUARTER_STEPS,
+                          hysteresis=args.hysteresis)
     print(format_kes(fabric.name, args.spacing, report, defaults))
     its = report.curves.cg_iterations
     print(f"{report.curves.steps} steps in {len(report.curves.load['shear'])} load increments "
@@ -461,7 +471,7 @@ def run_kes(args: argparse.Namespace) -> int:
         c = report.curves
         payload = {
             "test": "kes", "fabric": fabric.name, "spacing_m": args.spacing,
-            "defaults_used": defaults,
+            "hysteresis": args.hysteresis, "defaults_used": defaults,
             "recovered": report.recovered, "input": report.input,
             "viscous_at_kes_rate": report.viscous,
             "units": {k: (kes_unit(k) if k != "G_lateral" else kes_unit("G"))
@@ -485,7 +495,7 @@ def run_kes(args: argparse.Namespace) -> int:
 def format_kes(name: str, spacing: float, report, defaults: dict[str, float]) -> str:
     """Recovered vs input KES values, one line per key."""
     lines = [f"virtual KES-FB: fabric {name}, 20 cm specimens, spacing {spacing:g} m "
-             "(KES units; quasi-static load cycles)"]
+             f"(KES units; quasi-static load cycles; {report.hysteresis} bending hysteresis)"]
     if defaults:
         lines.append("defaults used (KES units): "
                      + ", ".join(f"{k}={v:g}" for k, v in defaults.items()))
@@ -494,9 +504,12 @@ def format_kes(name: str, spacing: float, report, defaults: dict[str, float]) ->
         inp = report.input.get(key)
         base = key.split("_")[0] if key.endswith(("_warp", "_weft")) else key
         note = KES_NOTES.get(base, KES_NOTES["G"] if key == "G_lateral" else "")
+        modelled = key in _ELASTIC
+        if report.hysteresis == "friction" and base == "2HB":
+            note, modelled = KES_FRICTION_NOTE, True
         if "{v}" in note:
             note = note.format(v=f"{report.viscous[key]:.3g}")
-        ratio = f"{rec / inp:.4f}" if inp and key in _ELASTIC else "-"
+        ratio = f"{rec / inp:.4f}" if inp and modelled else "-"
         rows.append([key, "-" if inp is None else f"{inp:.4g}", f"{rec:.4g}", ratio, note])
     lines += _table(rows)
     return "\n".join(lines)

@@ -24,6 +24,9 @@ def add_scene_arguments(parser: argparse.ArgumentParser, *, output: bool = True)
     g.add_argument("--fabric", help="fabric preset (see `drapesim fabrics`; default cotton)")
     g.add_argument("--kes", metavar="KEY=VALUE,...",
                    help="KES values replacing the preset's, KES units, e.g. B_warp=0.12,G=0.8")
+    g.add_argument("--hysteresis", choices=("viscous", "friction"),
+                   help="how the fabric's bending hysteresis 2HB acts: viscous (default; a "
+                        "damping) or friction (a slider per bending node: holds creases)")
     g.add_argument("--body", metavar="MESH",
                    help="body mesh file (OBJ/PLY/STL/GLB) instead of the built-in mannequin")
     g.add_argument("--units", choices=("m", "dm", "cm", "mm"),
@@ -88,6 +91,8 @@ def scene_from_args(args: argparse.Namespace) -> Scene:
         scene.fabric.preset = args.fabric
     if args.kes is not None:
         scene.fabric.kes = {**scene.fabric.kes, **_parse_kes(args.kes)}
+    if getattr(args, "hysteresis", None) is not None:
+        scene.fabric.hysteresis = args.hysteresis
     if args.body is not None:
         scene.body.mesh = str(Path(args.body).resolve()) if scene.base_dir != Path.cwd() \
             else args.body

@@ -91,6 +91,9 @@ class Integrator:
             c.after_step(state, dt)
         state.time += dt
         self._lap("collision")
+        if self.model.stateful_forces:
+            self.model.after_step(state.x)
+            self._lap("forces")
         if self.phase_times is not None:
             self.phase_times.steps += 1
 

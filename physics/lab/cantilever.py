@@ -317,10 +317,20 @@ def settle_cantilevers(scene: CantileverScene, *, dt: float = DEFAULT_DT,
     max_steps : int, step cap
     settle_speed : float, settled when every particle is slower than this [m/s]
     tolerance, max_iterations : CG relative residual and iteration cap per step
+
+    A bending friction (Material.bending_friction_*) is held to the flat strip's history for
+    the whole settle (its commits deferred, physics.forces.bending_friction): the strip of
+    ASTM D1388 is pushed out slowly, so it bends monotonically from flat, and the rest
+    state of that loading does not depend on the settle's path (the elastica start, the
+    swings on the way down).
     """
-    run = settle(scene.model, dt=dt, max_steps=max_steps, settle_speed=settle_speed,
-                 min_steps=SETTLE_MIN_STEPS, tolerance=tolerance, max_iterations=max_iterations,
-                 label="cantilever")
+    scene.model.defer_commits(True)
+    try:
+        run = settle(scene.model, dt=dt, max_steps=max_steps, settle_speed=settle_speed,
+                     min_steps=SETTLE_MIN_STEPS, tolerance=tolerance,
+                     max_iterations=max_iterations, label="cantilever")
+    finally:
+        scene.model.defer_commits(False)
     x = run.positions
     angles = np.array([chord_angle(x, s.grid, s.edge_column) for s in scene.strips])
     return CantileverRun(angles_deg=angles, steps=run.steps, settled=run.settled,

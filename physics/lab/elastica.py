@@ -115,3 +115,60 @@ def solve_elastica(ratio: float, *, steps: int = RK4_STEPS) -> Elastica:
 def elastica_chord_angle(ratio: float) -> float:
     """Chord angle [deg] below the horizontal of the exact elastica at l/c = ``ratio``."""
     return solve_elastica(ratio).chord_angle_deg
+
+
+FRICTION_POINTS = 1000
+"""Arc-length intervals of the friction elastica's fixed-point solve."""
+
+
+def friction_elastica_chord_angle(ratio: float, friction: float, yield_curvature: float, *,
+                                  points: int = FRICTION_POINTS) -> float:
+    """Chord angle [deg] of the heavy elastica with bending friction, loaded from flat.
+
+    Units of c (module docstring): the moment carried at σ is the weight beyond it times its
+    lever arm, M(σ) = ∫_σ^λ (x(t) − x(σ)) dt [w·g·c²], and the bending law of a Jenkins
+    element (physics.forces.bending_friction) bent monotonically from flat gives the
+    curvature: κ = M/(1 + h/k_y) while the slider sticks (M ≤ k_y + h), κ = M − h once it
+    slips, with h = HB/(w·g·c²) the friction moment and k_y = κ_y·c the yield curvature.
+    θ(σ) = ∫_0^σ κ, found by under-relaxed fixed-point iteration; h = 0 is the elastica.
+    """
+    lam, h, ky = float(ratio), float(friction), float(yield_curvature)
+    if not (math.isfinite(lam) and 0.0 < lam <= 10.0) or h < 0.0 or ky <= 0.0:
+        raise PhysicsInputError("friction elastica needs 0 < l/c <= 10, h >= 0, k_y > 0")
+    s = np.linspace(0.0, lam, points + 1)
+    ds = lam / points
+
+    def integral(f):  # ∫_0^σ f, trapezoid
+        return np.concatenate([[0.0], np.cumsum(0.5 * (f[1:] + f[:-1]) * ds)])
+
+    theta = np.zeros(points + 1)
+    for _ in range(2000):
+        x = integral(np.cos(theta))
+        cx = integral(x)
+        moment = (cx[-1] - cx) - x * (lam - s)
+        kappa = np.where(moment <= ky + h, moment / (1.0 + h / ky), moment - h)
+        new = integral(kappa)
+        if np.abs(new - theta).max() < 1e-11:
+            break
+        theta = 0.5 * (theta + new)
+    y = -integral(np.sin(theta))
+    return math.degrees(math.atan2(-y[-1], x[-1]))
+
+
+def friction_overhang_ratio(friction: float, yield_curvature: float,
+                            angle_deg: float = 41.5) -> float:
+    """Overhang l/c at which the friction elastica's chord makes ``angle_deg`` (2.000 without
+    friction): bracketed by steps of 0.25 from l/c = 1, then bisected."""
+    lo = 1.0
+    while friction_elastica_chord_angle(lo + 0.25, friction, yield_curvature) < angle_deg:
+        lo += 0.25
+        if lo > 9.0:
+            raise PhysicsInputError("the friction elastica does not reach the chord angle")
+    hi = lo + 0.25
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        if friction_elastica_chord_angle(mid, friction, yield_curvature) < angle_deg:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)

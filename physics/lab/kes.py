@@ -26,9 +26,11 @@ particles, evaluated at zero velocity.
   0.5–1.5 cm⁻¹ (both branches), 2HB = loop width at K = ±1 cm⁻¹.
 
 What the model can give back. Its elastic laws (tensile law, shear and bending rigidity) are
-recovered; its hysteresis is a viscous (rate-dependent) damping that vanishes at rest, so a
-quasi-static loop gives 2HB = 2HG = 2HG5 = 0 and RT = 100 % (:func:`viscous_loop_widths`
-gives what the damping adds at the standard's loading rates instead).
+recovered. By default its hysteresis is a viscous (rate-dependent) damping that vanishes at
+rest, so a quasi-static loop gives 2HB = 2HG = 2HG5 = 0 and RT = 100 %
+(:func:`viscous_loop_widths` gives what the damping adds at the standard's loading rates
+instead); with ``hysteresis="friction"`` the bending hysteresis is a slider per bending node
+(physics.forces.bending_friction) and the quasi-static bending loop has its width 2HB.
 """
 
 from __future__ import annotations
@@ -266,6 +268,7 @@ def run_kes_curves(material: Material, *, spacing: float,
     integrator = make_settle_integrator(model, tolerance=SETTLE_CG_TOLERANCE,
                                         max_iterations=2000)
     state = model.state()
+    model.defer_commits(True)  # each increment settles from its last committed history
     force = ti.Vector.field(3, float, model.particle_count)
     rest_velocity = ti.Vector.field(3, float, model.particle_count)
     control = Control()
@@ -287,6 +290,7 @@ def run_kes_curves(material: Material, *, spacing: float,
                      settle_speed=SETTLE_SPEED, min_steps=1, tolerance=SETTLE_CG_TOLERANCE,
                      max_iterations=2000, label="KES specimen",
                      integrator=integrator, state=state, control=control)
+        model.commit_forces(state.x)
         iterations.append(run.cg_iterations)
         curves.steps += run.steps
         curves.settled &= run.settled
@@ -394,12 +398,15 @@ class KesReport:
     recovered, input : dict of str to float, KES units (keys as ``drapesim fabrics``)
     viscous : dict of str to float, loop widths the damping adds at the KES rates (KES units)
     curves : KesCurves
+    hysteresis : the bending hysteresis model (physics.material.HYSTERESIS_MODELS): with
+        "friction" the quasi-static 2HB is the model's own and compares with the input
     """
 
     recovered: dict[str, float]
     input: dict[str, float]
     viscous: dict[str, float]
     curves: KesCurves
+    hysteresis: str = "viscous"
 
 
 ELASTIC_KEYS = ("EMT_warp", "EMT_weft", "LT_warp", "LT_weft", "WT_warp", "WT_weft", "G",
@@ -411,9 +418,11 @@ DAMPING_KEYS = ("RT_warp", "RT_weft", "2HG", "2HG5", "2HB_warp", "2HB_weft")
 RT = 100 % and zero loop widths."""
 
 
-def run_kes(fabric: Fabric, *, spacing: float, steps: int = QUARTER_STEPS) -> KesReport:
-    """The virtual KES-FB of ``fabric``: recovered vs input values in KES units."""
-    material = Material.from_fabric(fabric)
+def run_kes(fabric: Fabric, *, spacing: float, steps: int = QUARTER_STEPS,
+            hysteresis: str = "viscous") -> KesReport:
+    """The virtual KES-FB of ``fabric``: recovered vs input values in KES units; the
+    material as :meth:`physics.material.Material.from_fabric` makes it with ``hysteresis``."""
+    material = Material.from_fabric(fabric, hysteresis=hysteresis)
     curves = run_kes_curves(material, spacing=spacing, steps=steps)
     rec: dict[str, float] = {}
     gf_cm = units.GRAM_FORCE / units.CM
@@ -445,4 +454,5 @@ def run_kes(fabric: Fabric, *, spacing: float, steps: int = QUARTER_STEPS) -> Ke
                for d in ("warp", "weft")}
     viscous["2HG"] = visc["2HG"] / gf_cm
     viscous["2HG5"] = visc["2HG5"] / gf_cm
-    return KesReport(recovered=rec, input=inp, viscous=viscous, curves=curves)
+    return KesReport(recovered=rec, input=inp, viscous=viscous, curves=curves,
+                     hysteresis=hysteresis)

@@ -23,8 +23,13 @@ from physics.lab.cantilever import (
     peirce_overhang_ratio,
     run_cantilevers,
 )
-from physics.lab.elastica import solve_elastica
+from physics.lab.elastica import (
+    friction_elastica_chord_angle,
+    friction_overhang_ratio,
+    solve_elastica,
+)
 from physics.material import Material
+from physics.units import STANDARD_GRAVITY
 
 PRESETS = ("cotton", "denim", "wool")
 SPACINGS = (0.01, 0.005)  # [m]
@@ -169,3 +174,31 @@ def test_bad_input_is_refused():
             build_cantilevers(mat, specs)
     with pytest.raises(PhysicsInputError):
         build_cantilevers(mat, [StripSpec("warp", 0.04, 0.01)], initial="curly")
+
+
+# ------------------------------------------------------------------ bending friction
+
+
+def test_friction_elastica_without_friction_is_the_elastica():
+    assert friction_overhang_ratio(0.0, 0.2) == pytest.approx(2.0, rel=1e-3)
+    assert friction_elastica_chord_angle(2.0, 0.0, 0.2) == pytest.approx(
+        solve_elastica(2.0).chord_angle_deg, abs=0.05)
+
+
+def test_bending_friction_overhang_is_the_friction_elastica():
+    # Cotton with its 2HB as a slider per bending node (hysteresis "friction"): bent from flat
+    # under its own weight, the strip carries M = B·κ + HB where it slips and stays nearly
+    # straight where the weight's moment is below HB (the outer 3 cm: √(2·HB/(w·g))), so
+    # the overhang for 41.5° is the friction elastica's (physics.lab.elastica) — 37 % longer
+    # than 2c — not Peirce's 2c.
+    mat = Material.from_fabric(get_fabric("cotton"), hysteresis="friction")
+    wg = mat.area_density * STANDARD_GRAVITY
+    c = material_bending_length(mat, "warp")
+    ratio = friction_overhang_ratio(mat.bending_friction_warp / (wg * c * c),
+                                    mat.friction_yield_curvature * c)
+    report = bending_lengths_from_overhang(mat, [("warp", 0.005)], rounds=3)
+    r = report.results[0]
+    print(f"\nfriction cantilever, cotton warp at 5 mm: overhang {r.overhang:.5f} m, friction "
+          f"elastica {ratio * c:.5f} m, Peirce 2c {2 * c:.5f} m")
+    assert ratio > 1.3 * 2.0
+    assert r.overhang == pytest.approx(ratio * c, rel=RATIO_TOLERANCE)

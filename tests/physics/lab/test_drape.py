@@ -39,6 +39,7 @@ from physics.lab.drape import (
     disc_grid,
     measure_specimen,
     rasterize_triangles,
+    run_drape,
     run_drape_set,
     run_similar_drape,
     settle_drape,
@@ -187,3 +188,18 @@ def test_settle_stops_at_a_blow_up():
                  max_iterations=10, label="x", integrator=_RunawayIntegrator(),
                  state=_RunawayState())
     assert run.steps == 5  # no limit by default
+
+
+def test_bending_friction_holds_the_specimen_up(sweep):
+    # The silk of the sweep's B = 0.28 member with its 2HB as a slider per bending node
+    # (hysteresis "friction") instead of the viscous stand-in: the folds must bend the
+    # threads past the friction moment HB as well as B·κ, so the specimen hangs stiffer and
+    # its DC rises.
+    plain = sweep.runs[SWEEP_B.index(SIMILAR_B)].drape_coefficient
+    silk = get_fabric("silk").with_kes({"B": SIMILAR_B})
+    friction = run_drape(Material.from_fabric(silk, hysteresis="friction"), spacing=SPACING,
+                         max_steps=MAX_STEPS)
+    print(f"\nsilk, B {SIMILAR_B}: DC {100 * plain:.1f} % viscous, "
+          f"{100 * friction.runs[0].drape_coefficient:.1f} % with bending friction")
+    assert friction.settled
+    assert friction.runs[0].drape_coefficient > plain + 0.01

@@ -3,9 +3,10 @@
 References: KES-FB1 tensile — EMT is the strain at F_m = 500 gf/cm, WT = ∫0^EMT F dε and
 LT = 2·WT/(F_m·EMT), so the tensile law (physics/tensile.py) must come back with its EMT and
 LT, and WT = LT·F_m·EMT/2; KES-FB1 shear — the shear force per width is G·φ; KES-FB2 — the
-moment per width is B·K. The model's hysteresis is viscous damping only, so the quasi-static
-loops must be closed (2HB = 2HG = 0, RT = 100 %), and the lateral force of the shear test
-must exceed G·φ by the 10 gf/cm tension's component W·sin φ.
+moment per width is B·K. By default the model's hysteresis is viscous damping only, so the
+quasi-static loops must be closed (2HB = 2HG = 0, RT = 100 %), and the lateral force of the
+shear test must exceed G·φ by the 10 gf/cm tension's component W·sin φ. With the bending
+friction (``hysteresis="friction"``) the bending loop must open to the input's 2HB.
 
 Three presets are simulated (one per distinct tensile law; each simulated scene costs seconds
 of kernel compilation); `drapesim lab kes --fabric NAME` gives the table for any preset.
@@ -27,6 +28,9 @@ SIMULATED = ("cotton", "denim", "wool")  # one per distinct tensile law among th
 SPACING = 0.1  # [m]: 2 cells across the 20 cm width, 2 along the 5 cm gauges (the states
 # are uniform but for the free edges of the shear specimen)
 STEPS = 4  # load increments per quarter cycle
+# With the bending friction the branches have a corner at the yield curvature (0.1 cm⁻¹):
+# increments of 2.5/6 cm⁻¹ put the points around K = 0.5 cm⁻¹, where B's fit starts, past it.
+FRICTION_STEPS = 6
 TOLERANCE = 0.03  # issue 8: B, G, EMT within 3 %
 GF_CM = units.GRAM_FORCE / units.CM
 
@@ -112,3 +116,27 @@ def test_viscous_loop_widths_at_the_kes_rates():
     assert v["2HG"] / GF_CM == pytest.approx(
         cotton.kes.HG2 * phi_rate / (math.radians(0.5) * w), rel=1e-9)
 
+
+
+@pytest.fixture(scope="module", params=SIMULATED)
+def friction_report(request):
+    fabric = get_fabric(request.param)
+    return fabric, run_kes(fabric, spacing=SPACING, steps=FRICTION_STEPS, hysteresis="friction")
+
+
+def test_bending_friction_gives_the_kes_loop(friction_report):
+    # A Jenkins element (physics.forces.bending_friction): M = B·K ± HB on the branches past
+    # the yield curvature (0.1 cm⁻¹), HB = 2HB/2. So the loop at ±1 cm⁻¹ is 2HB wide, both
+    # branches keep the slope B, and back at K = 0 after the cycle the strip holds the
+    # moment HB (it does not relax: a crease).
+    fabric, rep = friction_report
+    assert rep.curves.settled
+    r = rep.recovered
+    for d in ("warp", "weft"):
+        assert r[f"2HB_{d}"] == pytest.approx(rep.input[f"2HB_{d}"], rel=TOLERANCE), d
+        assert r[f"B_{d}"] == pytest.approx(rep.input[f"B_{d}"], rel=TOLERANCE), d
+        moment = rep.curves.response[f"bending_{d}"] / units.BENDING_HYSTERESIS_TO_SI
+        assert abs(moment[-1]) == pytest.approx(0.5 * rep.input[f"2HB_{d}"], rel=TOLERANCE)
+    # Shear and tensile stay as they were: the friction acts on bending only.
+    assert r["G"] == pytest.approx(rep.input["G"], rel=TOLERANCE)
+    assert r["EMT_warp"] == pytest.approx(rep.input["EMT_warp"], rel=TOLERANCE)
