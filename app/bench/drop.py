@@ -88,14 +88,15 @@ def build_drop(n: int, *, tolerance: float | None = None, force_tolerance: float
 
 
 def reset(model, state, colliders, integ=None) -> None:
-    """Back to the initial, resting, unconstrained cloth (contact flags cleared; the
-    integrator's step-size history too when given)."""
+    """Back to the initial, resting, unconstrained cloth (contact flags and the forces'
+    internal state cleared; the integrator's step-size history too when given)."""
     from physics.state import FIXED, FREE
 
     if integ is not None and hasattr(integ, "reset_control"):
         integ.reset_control()
     state.x.from_numpy(model.initial_positions)
     state.x_prev.from_numpy(model.initial_positions)
+    model.reset_forces(state.x)
     state.v.fill(0.0)
     state.dv.fill(0.0)
     state.cons_kind.from_numpy(np.where(model.pinned_np, FIXED, FREE).astype(np.int32))
