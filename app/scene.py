@@ -18,7 +18,7 @@ Example::
     [fabric]
     preset = "cotton"
     kes = { B_warp = 0.12 }   # KES units, replacing the preset's values
-    hysteresis = "viscous"  # or "friction": 2HB as a slider per bending node
+    hysteresis = "viscous"  # or "friction": 2HB and 2HG as sliders
 
     [body]
     mannequin = "builtin"   # or: mesh = "body.obj", units = "cm", up = "y"
@@ -67,8 +67,9 @@ class GarmentSpec:
 @dataclass
 class FabricSpec:
     """A fabric preset (``drapesim fabrics`` lists them), KES values replacing its own, and how
-    the bending hysteresis 2HB enters the model (physics.material.HYSTERESIS_MODELS:
-    ``viscous``, a damping, or ``friction``, a slider per bending node that holds creases)."""
+    the hysteresis 2HB and 2HG enters the model (physics.material.HYSTERESIS_MODELS:
+    ``viscous``, damping, or ``friction``, a slider per bending node and thread crossing that
+    holds creases)."""
 
     preset: str = "cotton"
     kes: dict = field(default_factory=dict)

@@ -15,6 +15,7 @@ from physics.forces.bending import BendingForce
 from physics.forces.bending_friction import BendingFriction
 from physics.forces.seam import SeamBendingForce
 from physics.forces.shear import ShearForce
+from physics.forces.shear_friction import ShearFriction
 from physics.forces.stretch import StretchForce
 from physics.linalg.bsr import BlockSparseMatrix, build_pattern
 from physics.material import Material
@@ -49,6 +50,7 @@ class ClothBuilder:
         self._shear: list[tuple] = []
         self._bend: list[tuple] = []
         self._bend_friction: list[tuple] = []
+        self._shear_friction: list[tuple] = []
         self._pins: list[np.ndarray] = []
         self._seams: list[tuple[str, np.ndarray]] = []
         self._seam_bend: list[tuple] = []
@@ -115,6 +117,11 @@ class ClothBuilder:
             cosang = np.sum(e1 * e2, 1) / (np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1))
             self._shear.append((np.stack([o, a, b], 1), np.arccos(np.clip(cosang, -1, 1)),
                                 m.shear * corner_area))
+            if m.has_shear_friction:
+                gamma_y = m.shear_yield_angle
+                self._shear_friction.append((
+                    np.stack([o, a, b], 1), np.arccos(np.clip(cosang, -1, 1)),
+                    m.shear_friction / gamma_y * corner_area, np.full(len(o), gamma_y)))
 
         # Bending: triples along both thread directions, with the particles across each
         # triple's middle (one-sided on the edge) for the bending friction's frame.
@@ -252,6 +259,9 @@ class ClothBuilder:
         if self._bend_friction:
             forces.append(BendingFriction(*(cat(self._bend_friction, i, s) for i, s in
                                             enumerate([(0, 3), (0, 2), (0,), (0,)]))))
+        if self._shear_friction:
+            forces.append(ShearFriction(*(cat(self._shear_friction, i, s) for i, s in
+                                          enumerate([(0, 3), (0,), (0,), (0,)]))))
         seams = None
         if self._seams:
             pairs = np.concatenate([p for _, p in self._seams])

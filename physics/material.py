@@ -17,10 +17,13 @@ DEFAULT_AIR_DRAG = 0.2  # [kg/(m²·s)] linearised normal air drag ρ·C_d·v_re
 #: of the bending loop are. KES-FB2 does not give it; it only has to stay well below the
 #: 0.5 cm⁻¹ from which KES fits B, so that both branches have the slope B there.
 DEFAULT_YIELD_CURVATURE = 10.0
+#: Yield angle γ_y = HG/K_f of the shear friction [rad] (0.05°), well below the 0.5° from
+#: which KES fits G and at which it reads 2HG.
+DEFAULT_YIELD_ANGLE = 0.05 * np.pi / 180.0
 #: How the KES bending hysteresis 2HB enters the model (Material.from_fabric): "viscous", a
 #: damping rate tuned to give 2HB at the reference frequency (vanishes at rest), or
-#: "friction", a Coulomb slider per bending node (physics.forces.bending_friction: the loop
-#: at any rate, and held creases).
+#: "friction", a Coulomb slider per bending node and per thread crossing for 2HG
+#: (physics.forces.bending_friction, shear_friction: the loops at any rate, held creases).
 HYSTERESIS_MODELS = ("viscous", "friction")
 
 
@@ -64,6 +67,9 @@ class Material:
     bending_friction_warp, bending_friction_weft : float, frictional bending moment per unit
         width HB = 2HB/2 [N] (physics.forces.bending_friction; 0: none)
     friction_yield_curvature : float, κ_y [1/m]: the friction's spring K_f = HB/κ_y
+    shear_friction : float, frictional shear force per unit length HG = 2HG/2 [N/m]
+        (physics.forces.shear_friction; 0: none)
+    shear_yield_angle : float, γ_y [rad]: the shear friction's spring K_f = HG/γ_y
     """
 
     area_density: float
@@ -83,6 +89,8 @@ class Material:
     bending_friction_warp: float = 0.0
     bending_friction_weft: float = 0.0
     friction_yield_curvature: float = DEFAULT_YIELD_CURVATURE
+    shear_friction: float = 0.0
+    shear_yield_angle: float = DEFAULT_YIELD_ANGLE
 
     def __post_init__(self) -> None:
         for name in ("area_density", "thickness", "bending_warp", "bending_weft", "shear"):
@@ -93,27 +101,34 @@ class Material:
             fm, emt, n, alpha = getattr(self, name)
             if min(fm, emt, n) <= 0 or not 0 <= alpha < 1:
                 raise PhysicsInputError(f"material {name} law {getattr(self, name)} is invalid")
-        for name in ("bending_friction_warp", "bending_friction_weft"):
+        for name in ("bending_friction_warp", "bending_friction_weft", "shear_friction"):
             value = getattr(self, name)
             if not np.isfinite(value) or value < 0:
                 raise PhysicsInputError(f"material {name} must be >= 0, got {value}")
-        if not np.isfinite(self.friction_yield_curvature) or self.friction_yield_curvature <= 0:
-            raise PhysicsInputError("material friction_yield_curvature must be positive, got "
-                                    f"{self.friction_yield_curvature}")
+        for name in ("friction_yield_curvature", "shear_yield_angle"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value <= 0:
+                raise PhysicsInputError(f"material {name} must be positive, got {value}")
 
     @property
     def has_bending_friction(self) -> bool:
         """Whether the builder adds the frictional bending hysteresis."""
         return self.bending_friction_warp > 0.0 or self.bending_friction_weft > 0.0
 
+    @property
+    def has_shear_friction(self) -> bool:
+        """Whether the builder adds the frictional shear hysteresis."""
+        return self.shear_friction > 0.0
+
     @classmethod
     def from_fabric(cls, fabric, *, hysteresis: str = "viscous", **overrides) -> Material:
         """Material of a :class:`physics.fabric.Fabric` (KES-F converted to SI); its damping
         is ``fabric.damping`` as it is (the one place ``drapesim fabrics`` reads it from).
 
-        ``hysteresis`` (HYSTERESIS_MODELS): "viscous" (default) keeps the bending damping
-        that stands in for 2HB; "friction" puts 2HB into a frictional bending moment
-        HB = 2HB/2 instead and drops that damping (it would count the loop twice).
+        ``hysteresis`` (HYSTERESIS_MODELS): "viscous" (default) keeps the bending and shear
+        damping that stand in for 2HB and 2HG; "friction" puts them into a frictional
+        bending moment HB = 2HB/2 and shear force HG = 2HG/2 instead and drops that damping
+        (it would count the loops twice).
         """
         if hysteresis not in HYSTERESIS_MODELS:
             raise PhysicsInputError(f"unknown hysteresis model {hysteresis!r}; choose one of "
@@ -140,8 +155,9 @@ class Material:
             friction_kinetic=fabric.friction[1],
         )
         if hysteresis == "friction":
-            values.update(damping_bending=0.0,
+            values.update(damping_bending=0.0, damping_shear=0.0,
                           bending_friction_warp=0.5 * fabric.bending_hysteresis("warp"),
-                          bending_friction_weft=0.5 * fabric.bending_hysteresis("weft"))
+                          bending_friction_weft=0.5 * fabric.bending_hysteresis("weft"),
+                          shear_friction=0.5 * fabric.shear_hysteresis)
         values.update(overrides)
         return cls(**values)

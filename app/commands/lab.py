@@ -119,9 +119,10 @@ def _common_arguments(parser: argparse.ArgumentParser, spacing: float, picture: 
     parser.add_argument("--arch", choices=ARCH_CHOICES, default="cpu",
                         help="Taichi backend (default cpu)")
     parser.add_argument("--hysteresis", choices=HYSTERESIS_MODELS, default="viscous",
-                        help="how 2HB enters the model: viscous (default; a damping that "
-                             "gives 2HB at the KES rate and vanishes at rest) or friction "
-                             "(a slider per bending node: the loop at any rate)")
+                        help="how 2HB and 2HG enter the model: viscous (default; damping "
+                             "that gives them at the KES rates and vanishes at rest) or "
+                             "friction (a slider per bending node and thread crossing: the "
+                             "loops at any rate)")
 
 
 def _no_test(parser: argparse.ArgumentParser) -> int:
@@ -449,7 +450,11 @@ KES_NOTES = {
     "2HG5": "damping only: viscous loop at the KES rate = {v}",
     "2HB": "damping only: viscous loop at the KES rate = {v}",
 }
-KES_FRICTION_NOTE = "bending friction (a slider per node, HB = 2HB/2)"
+KES_FRICTION_NOTES = {
+    "2HB": "bending friction (a slider per node, HB = 2HB/2)",
+    "2HG": "shear friction (a slider per crossing, HG = 2HG/2)",
+    "2HG5": "shear friction (a constant friction: the model's 2HG5 is its 2HG)",
+}
 
 
 def run_kes(args: argparse.Namespace) -> int:
@@ -495,7 +500,7 @@ def run_kes(args: argparse.Namespace) -> int:
 def format_kes(name: str, spacing: float, report, defaults: dict[str, float]) -> str:
     """Recovered vs input KES values, one line per key."""
     lines = [f"virtual KES-FB: fabric {name}, 20 cm specimens, spacing {spacing:g} m "
-             f"(KES units; quasi-static load cycles; {report.hysteresis} bending hysteresis)"]
+             f"(KES units; quasi-static load cycles; {report.hysteresis} hysteresis)"]
     if defaults:
         lines.append("defaults used (KES units): "
                      + ", ".join(f"{k}={v:g}" for k, v in defaults.items()))
@@ -505,8 +510,8 @@ def format_kes(name: str, spacing: float, report, defaults: dict[str, float]) ->
         base = key.split("_")[0] if key.endswith(("_warp", "_weft")) else key
         note = KES_NOTES.get(base, KES_NOTES["G"] if key == "G_lateral" else "")
         modelled = key in _ELASTIC
-        if report.hysteresis == "friction" and base == "2HB":
-            note, modelled = KES_FRICTION_NOTE, True
+        if report.hysteresis == "friction" and base in KES_FRICTION_NOTES:
+            note, modelled = KES_FRICTION_NOTES[base], True
         if "{v}" in note:
             note = note.format(v=f"{report.viscous[key]:.3g}")
         ratio = f"{rec / inp:.4f}" if inp and modelled else "-"

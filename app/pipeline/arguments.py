@@ -25,8 +25,9 @@ def add_scene_arguments(parser: argparse.ArgumentParser, *, output: bool = True)
     g.add_argument("--kes", metavar="KEY=VALUE,...",
                    help="KES values replacing the preset's, KES units, e.g. B_warp=0.12,G=0.8")
     g.add_argument("--hysteresis", choices=("viscous", "friction"),
-                   help="how the fabric's bending hysteresis 2HB acts: viscous (default; a "
-                        "damping) or friction (a slider per bending node: holds creases)")
+                   help="how the fabric's hysteresis 2HB and 2HG acts: viscous (default; "
+                        "damping) or friction (a slider per bending node and thread "
+                        "crossing: holds creases)")
     g.add_argument("--body", metavar="MESH",
                    help="body mesh file (OBJ/PLY/STL/GLB) instead of the built-in mannequin")
     g.add_argument("--units", choices=("m", "dm", "cm", "mm"),

@@ -15,24 +15,19 @@ Discretisation, per thread triple (a, b, c) as the bending force: the signed tur
 vector across the thread in the cloth's plane at b (from b's neighbours across, lagged: set
 at the start of each step), along which κb points when the thread bends out of the plane.
 Spring energy ½ k_f (κ_s − κ_p)², k_f = K_f·A/l̄² [N·m] as k = B·A/l̄²; the slider slips at
-|κ_s − κ_p| = θ_y = κ_y·l̄. In a step, a node at its limit whose turning keeps going the way
-it slips (g·v, the rate of κ_s) is sliding: a constant moment, no stiffness; every other
-node sticks (stiffness k_f g gᵀ, Gauss–Newton). After each accepted step
-:meth:`BendingFriction.after_step` updates m and moves κ_p back inside the limit (the
-return map). In-plane turning of a thread (κb along the normal, κ_s = 0) meets no friction.
+|κ_s − κ_p| = θ_y = κ_y·l̄ (stick, slip, return map and deferred commits:
+physics.forces.slider). m is refreshed from the positions at every commit. In-plane turning
+of a thread (κb along the normal, κ_s = 0) meets no friction.
 
 ∂κ_s/∂e1 = (2 e2×m − κ_s(|e2| ê1 + e2))/D, ∂κ_s/∂e2 = (2 m×e1 − κ_s(|e1| ê2 + e1))/D,
 D = |e1||e2| + e1·e2, e1 = x_b − x_a, e2 = x_c − x_b (m held fixed).
-
-The slip state (κ_p, m) is internal state of the force: :meth:`reset` (called by
-physics.model.ClothModel.state) relaxes the slider in the flat pattern (κ_p = 0).
 """
 
 
 import numpy as np
 import taichi as ti
 
-from physics.forces.interaction import InteractionSet
+from physics.forces.slider import SliderSet
 
 MIN_DENOMINATOR = 0.1  # D ≥ this · |e1||e2| (θ ≤ 154°, as the bending force's clamp)
 MIN_LENGTH = 1e-12  # [m]
@@ -67,7 +62,7 @@ def across(xa, xb, xc, xd, xe):
 
 
 @ti.data_oriented
-class BendingFriction(InteractionSet):
+class BendingFriction(SliderSet):
     """Thread triples (a, b, c) with the particles (d, e) across the thread at b.
 
     Parameters
@@ -79,102 +74,29 @@ class BendingFriction(InteractionSet):
     limit : (k,) float [-], θ_y = κ_y·l̄, the slip limit of κ_s − κ_p
     """
 
-    arity = 3
-
     def __init__(self, indices, across_indices, stiffness, limit):
-        super().__init__(indices)
+        super().__init__(indices, stiffness, limit)
         n = max(self.count, 1)
         self.across_idx = ti.field(ti.i32, shape=(n, 2))
-        self.stiffness = ti.field(float, n)
-        self.limit = ti.field(float, n)
-        self.plastic = ti.field(float, n)  # κ_p [-]
         self.frame = ti.Vector.field(3, float, n)  # m, lagged
-        self.commit_each_step = True
         if self.count:
             self.across_idx.from_numpy(np.asarray(across_indices, dtype=np.int32).reshape(-1, 2))
-            self.stiffness.from_numpy(np.asarray(stiffness, dtype=np.float64))
-            self.limit.from_numpy(np.asarray(limit, dtype=np.float64))
 
     @ti.func
-    def _geometry(self, k, x: ti.template()):
-        a = self.idx[k, 0]
-        b = self.idx[k, 1]
-        c = self.idx[k, 2]
-        return signed_turning(x[a], x[b], x[c], self.frame[k])
-
-    @ti.func
-    def evaluate(self, k, x: ti.template(), v: ti.template(), psd: ti.template()):
-        ks, g1, g2 = self._geometry(k, x)
+    def measure(self, k, x: ti.template()):
+        """κ_s and its gradient (row p = ∂κ_s/∂x_p, m held fixed)."""
+        ks, g1, g2 = signed_turning(x[self.idx[k, 0]], x[self.idx[k, 1]], x[self.idx[k, 2]],
+                                    self.frame[k])
         grad = ti.Matrix.zero(float, 3, 3)
         for i in ti.static(range(3)):
             grad[0, i] = -g1[i]
             grad[1, i] = g1[i] - g2[i]
             grad[2, i] = g2[i]
-        rate = 0.0
-        for p in ti.static(range(3)):
-            vp = v[self.idx[k, p]]
-            rate += grad[p, 0] * vp[0] + grad[p, 1] * vp[1] + grad[p, 2] * vp[2]
-        stiff = self.stiffness[k]
-        lim = self.limit[k]
-        slip = ks - self.plastic[k]
-        # Past the limit (a trial state, when commits are deferred) or at it and turning on:
-        # the slider slips, a moment of ±k_f·θ_y without stiffness. Otherwise it sticks.
-        sliding = ti.abs(slip) > lim or (ti.abs(slip) >= lim * (1.0 - 1e-9) and rate * slip > 0.0)
-        moment = stiff * ti.min(ti.max(slip, -lim), lim)  # ∂E/∂κ_s
-        kf = stiff
-        if sliding:
-            kf = 0.0
-        F = -moment * grad
-        jx = ti.Matrix.zero(float, 9, 9)
-        for p, i in ti.static(ti.ndrange(3, 3)):
-            for r, j in ti.static(ti.ndrange(3, 3)):
-                jx[3 * p + i, 3 * r + j] = -kf * grad[p, i] * grad[r, j]
-        return F, jx, ti.Matrix.zero(float, 9, 9)
+        return ks, grad
 
-    @ti.kernel
-    def _update(self, x: ti.template(), reset: ti.template()):
-        for k in range(self.count):
-            a = self.idx[k, 0]
-            b = self.idx[k, 1]
-            c = self.idx[k, 2]
-            m = across(x[a], x[b], x[c], x[self.across_idx[k, 0]], x[self.across_idx[k, 1]])
-            if m.norm() > 0.0:
-                self.frame[k] = m
-            ks, g1, g2 = self._geometry(k, x)
-            if ti.static(reset):
-                self.plastic[k] = 0.0
-            else:
-                slip = ks - self.plastic[k]
-                lim = self.limit[k]
-                if slip > lim:
-                    self.plastic[k] = ks - lim
-                elif slip < -lim:
-                    self.plastic[k] = ks + lim
-
-    def reset(self, x) -> None:
-        """Back to the start: m from positions ``x`` [m] and the slider relaxed in the flat
-        pattern (κ_p = 0), where the cloth was woven and cut: a start bent away from flat
-        has the friction of a monotone bend from flat to there (with commits deferred the
-        rest state is that of a monotone bend whatever the start, as the cantilever lab
-        uses it)."""
-        if self.count:
-            self._update(x, True)
-
-    def after_step(self, x) -> None:
-        """After an accepted step (positions ``x`` [m]): :meth:`commit`, unless
-        ``commit_each_step`` is off (quasi-static loading: see :meth:`commit`)."""
-        if self.commit_each_step:
-            self.commit(x)
-
-    def commit(self, x) -> None:
-        """Take positions ``x`` [m] as the new history: the frame m from them, then the return
-        map (κ_p moved back to within θ_y of κ_s).
-
-        A dynamic simulation commits after every step (``commit_each_step``, the default). A
-        quasi-static load increment settled by large implicit steps, each one Newton
-        iteration, should commit once it has settled: until then every iteration sees the
-        trial slip against the last committed κ_p, so whether a node slips follows from
-        where it is (a consistent return map), not from the iterations' path.
-        """
-        if self.count:
-            self._update(x, False)
+    @ti.func
+    def refresh(self, k, x: ti.template()):
+        m = across(x[self.idx[k, 0]], x[self.idx[k, 1]], x[self.idx[k, 2]],
+                   x[self.across_idx[k, 0]], x[self.across_idx[k, 1]])
+        if m.norm() > 0.0:
+            self.frame[k] = m

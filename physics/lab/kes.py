@@ -30,7 +30,8 @@ recovered. By default its hysteresis is a viscous (rate-dependent) damping that 
 rest, so a quasi-static loop gives 2HB = 2HG = 2HG5 = 0 and RT = 100 %
 (:func:`viscous_loop_widths` gives what the damping adds at the standard's loading rates
 instead); with ``hysteresis="friction"`` the bending hysteresis is a slider per bending node
-(physics.forces.bending_friction) and the quasi-static bending loop has its width 2HB.
+(physics.forces.bending_friction) and one per thread crossing for 2HG (shear_friction), and
+the quasi-static loops have their widths 2HB and 2HG.
 """
 
 from __future__ import annotations
@@ -337,20 +338,25 @@ def _at(load, response, value):
 
 
 def _mean_slope(load, response, steps, lo, hi):
-    """Mean slope over [lo, hi] of the rising branch and over [−hi, −lo] of the falling one."""
-    up, down, _ = _branches(load, steps)
-    s_up = (_at(load[up], response[up], hi) - _at(load[up], response[up], lo)) / (hi - lo)
-    s_dn = (_at(load[down], response[down], -lo) - _at(load[down], response[down], -hi)) \
-        / (hi - lo)
-    return 0.5 * (s_up + s_dn)
+    """Mean slope over [lo, hi] and over [−hi, −lo] of the falling branch.
+
+    The cycle is point-symmetric (the laws are odd), so the falling branch over [−hi, −lo]
+    stands for the rising one over [lo, hi]; it is the branch that has left the start behind
+    on both sides (the first, virgin branch starts from rest: a friction's corner at the yield
+    point would sit between its first two increments).
+    """
+    _, down, _ = _branches(load, steps)
+    ld, rd = load[down], response[down]
+    s_pos = (_at(ld, rd, hi) - _at(ld, rd, lo)) / (hi - lo)
+    s_neg = (_at(ld, rd, -lo) - _at(ld, rd, -hi)) / (hi - lo)
+    return 0.5 * (s_pos + s_neg)
 
 
 def _loop_width(load, response, steps, at):
-    """Mean loop width at ±``at``: falling − rising branch at +at, and at −at."""
-    up, down, back = _branches(load, steps)
-    w_pos = _at(load[down], response[down], at) - _at(load[up], response[up], at)
-    w_neg = _at(load[back], response[back], -at) - _at(load[down], response[down], -at)
-    return 0.5 * (abs(w_pos) + abs(w_neg))
+    """Loop width at ±``at`` from the falling branch f: the rising branch at +at is −f(−at)
+    by the cycle's point symmetry, so the width is |f(at) + f(−at)|."""
+    _, down, _ = _branches(load, steps)
+    return abs(_at(load[down], response[down], at) + _at(load[down], response[down], -at))
 
 
 def tensile_figures(strain: np.ndarray, tension: np.ndarray, steps: int) -> dict[str, float]:
@@ -398,8 +404,8 @@ class KesReport:
     recovered, input : dict of str to float, KES units (keys as ``drapesim fabrics``)
     viscous : dict of str to float, loop widths the damping adds at the KES rates (KES units)
     curves : KesCurves
-    hysteresis : the bending hysteresis model (physics.material.HYSTERESIS_MODELS): with
-        "friction" the quasi-static 2HB is the model's own and compares with the input
+    hysteresis : the hysteresis model (physics.material.HYSTERESIS_MODELS): with "friction"
+        the quasi-static 2HB and 2HG are the model's own and compare with the input
     """
 
     recovered: dict[str, float]

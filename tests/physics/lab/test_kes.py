@@ -6,7 +6,8 @@ LT, and WT = LT·F_m·EMT/2; KES-FB1 shear — the shear force per width is G·�
 moment per width is B·K. By default the model's hysteresis is viscous damping only, so the
 quasi-static loops must be closed (2HB = 2HG = 0, RT = 100 %), and the lateral force of the
 shear test must exceed G·φ by the 10 gf/cm tension's component W·sin φ. With the bending
-friction (``hysteresis="friction"``) the bending loop must open to the input's 2HB.
+friction (``hysteresis="friction"``) the bending and shear loops must open to the input's 2HB
+and 2HG.
 
 Three presets are simulated (one per distinct tensile law; each simulated scene costs seconds
 of kernel compilation); `drapesim lab kes --fabric NAME` gives the table for any preset.
@@ -137,6 +138,15 @@ def test_bending_friction_gives_the_kes_loop(friction_report):
         assert r[f"B_{d}"] == pytest.approx(rep.input[f"B_{d}"], rel=TOLERANCE), d
         moment = rep.curves.response[f"bending_{d}"] / units.BENDING_HYSTERESIS_TO_SI
         assert abs(moment[-1]) == pytest.approx(0.5 * rep.input[f"2HB_{d}"], rel=TOLERANCE)
-    # Shear and tensile stay as they were: the friction acts on bending only.
-    assert r["G"] == pytest.approx(rep.input["G"], rel=TOLERANCE)
     assert r["EMT_warp"] == pytest.approx(rep.input["EMT_warp"], rel=TOLERANCE)
+
+
+def test_shear_friction_gives_the_kes_loop(friction_report):
+    # A slider per thread crossing (physics.forces.shear_friction): F_s = G·γ ± HG past the
+    # yield angle (0.05°), HG = 2HG/2: the loop is 2HG wide at 0.5° and, the friction being
+    # constant, at 5° too; the slope between them stays G.
+    fabric, rep = friction_report
+    r = rep.recovered
+    assert r["G"] == pytest.approx(rep.input["G"], rel=TOLERANCE)
+    assert r["2HG"] == pytest.approx(rep.input["2HG"], rel=TOLERANCE)
+    assert r["2HG5"] == pytest.approx(rep.input["2HG"], rel=TOLERANCE)
