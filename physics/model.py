@@ -59,8 +59,8 @@ class ClothModel:
         self.shear = shear
         self.bending = bending
         self.forces = [stretch, shear, bending] + list(extra_forces or [])
-        # Forces with internal state (the bending friction's slider): reset with every fresh
-        # state, updated after every accepted step.
+        # Forces with internal state (the friction sliders, physics.forces.slider): reset with
+        # every fresh state, updated after every accepted step.
         self.stateful_forces = [f for f in self.forces if hasattr(f, "after_step")]
         self.seams = seams
         self.system = system
@@ -89,7 +89,7 @@ class ClothModel:
 
     def defer_commits(self, deferred: bool) -> None:
         """Quasi-static loading: stateful forces keep their history until :meth:`commit_forces`
-        (physics.forces.bending_friction.BendingFriction.commit) instead of after each step."""
+        (physics.forces.slider.SliderSet.commit) instead of after each step."""
         for force in self.stateful_forces:
             force.commit_each_step = not deferred
 

@@ -25,6 +25,10 @@ particles, evaluated at zero velocity.
   and the reaction on a clamp is a pure couple M. B = mean slope of M/width over
   0.5–1.5 cm⁻¹ (both branches), 2HB = loop width at K = ±1 cm⁻¹.
 
+Slopes and loop widths are read on the falling branch (max → −max) on both sides of zero:
+the cycle is point-symmetric, so its negative half stands for the rising branch, and it is
+the one branch that has left the rest state behind on both sides.
+
 What the model can give back. Its elastic laws (tensile law, shear and bending rigidity) are
 recovered. By default its hysteresis is a viscous (rate-dependent) damping that vanishes at
 rest, so a quasi-static loop gives 2HB = 2HG = 2HG5 = 0 and RT = 100 %
