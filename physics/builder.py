@@ -115,13 +115,13 @@ class ClothBuilder:
             e1 = flat[a - off] - flat[o - off]
             e2 = flat[b - off] - flat[o - off]
             cosang = np.sum(e1 * e2, 1) / (np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1))
-            self._shear.append((np.stack([o, a, b], 1), np.arccos(np.clip(cosang, -1, 1)),
-                                m.shear * corner_area))
+            phi0 = np.arccos(np.clip(cosang, -1, 1))
+            self._shear.append((np.stack([o, a, b], 1), phi0, m.shear * corner_area))
             if m.has_shear_friction:
                 gamma_y = m.shear_yield_angle
                 self._shear_friction.append((
-                    np.stack([o, a, b], 1), np.arccos(np.clip(cosang, -1, 1)),
-                    m.shear_friction / gamma_y * corner_area, np.full(len(o), gamma_y)))
+                    np.stack([o, a, b], 1), phi0, m.shear_friction / gamma_y * corner_area,
+                    np.full(len(o), gamma_y)))
 
         # Bending: triples along both thread directions, with the particles across each
         # triple's middle (one-sided on the edge) for the bending friction's frame.

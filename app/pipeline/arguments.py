@@ -7,6 +7,7 @@ from pathlib import Path
 
 from app.errors import UserError
 from app.scene import MEASUREMENT_PRESETS, Scene
+from physics.material import HYSTERESIS_MODELS
 
 GARMENT_HELP = ("dress or shirt (built-in drafts), a pattern file (drapesim .json or a "
                 "GarmentCode *_specification.json), or a scene file (.toml)")
@@ -24,7 +25,7 @@ def add_scene_arguments(parser: argparse.ArgumentParser, *, output: bool = True)
     g.add_argument("--fabric", help="fabric preset (see `drapesim fabrics`; default cotton)")
     g.add_argument("--kes", metavar="KEY=VALUE,...",
                    help="KES values replacing the preset's, KES units, e.g. B_warp=0.12,G=0.8")
-    g.add_argument("--hysteresis", choices=("viscous", "friction"),
+    g.add_argument("--hysteresis", choices=HYSTERESIS_MODELS,
                    help="how the fabric's hysteresis 2HB and 2HG acts: viscous (default; "
                         "damping) or friction (a slider per bending node and thread "
                         "crossing: holds creases)")

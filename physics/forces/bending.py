@@ -11,7 +11,6 @@ with c_b = β_b·4k/l̄² (the stiffness of the mid-node offset); always dissipa
 """
 
 
-import numpy as np
 import taichi as ti
 
 from physics.forces.angle import angle_geometry, cosine_energy_terms
@@ -35,12 +34,7 @@ class BendingForce(InteractionSet):
 
     def __init__(self, indices, stiffness, damping):
         super().__init__(indices)
-        n = max(self.count, 1)
-        self.stiffness = ti.field(float, n)
-        self.damping = ti.field(float, n)
-        if self.count:
-            self.stiffness.from_numpy(np.asarray(stiffness, dtype=np.float64))
-            self.damping.from_numpy(np.asarray(damping, dtype=np.float64))
+        self.per_interaction(stiffness=stiffness, damping=damping)
 
     @ti.func
     def evaluate(self, k, x: ti.template(), v: ti.template(), psd: ti.template()):

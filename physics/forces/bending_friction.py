@@ -27,10 +27,9 @@ D = |e1||e2| + e1·e2, e1 = x_b − x_a, e2 = x_c − x_b (m held fixed).
 import numpy as np
 import taichi as ti
 
+from physics.forces.angle import MIN_LENGTH
+from physics.forces.bending import MIN_ONE_PLUS_COS
 from physics.forces.slider import SliderSet
-
-MIN_DENOMINATOR = 0.1  # D ≥ this · |e1||e2| (θ ≤ 154°, as the bending force's clamp)
-MIN_LENGTH = 1e-12  # [m]
 
 
 @ti.func
@@ -40,7 +39,8 @@ def signed_turning(xa, xb, xc, m):
     e2 = xc - xb
     l1 = ti.max(e1.norm(), MIN_LENGTH)
     l2 = ti.max(e2.norm(), MIN_LENGTH)
-    d = ti.max(l1 * l2 + e1.dot(e2), MIN_DENOMINATOR * l1 * l2)
+    # D = |e1||e2|(1 + cos θ), clamped as the bending force clamps 1 + cos θ.
+    d = ti.max(l1 * l2 + e1.dot(e2), MIN_ONE_PLUS_COS * l1 * l2)
     ks = 2.0 * m.dot(e1.cross(e2)) / d
     g1 = (2.0 * e2.cross(m) - ks * (l2 * e1 / l1 + e2)) / d
     g2 = (2.0 * m.cross(e1) - ks * (l1 * e2 / l2 + e1)) / d

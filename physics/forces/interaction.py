@@ -54,6 +54,18 @@ class InteractionSet:
             self.force_targets = load_gather_plan(gather_plan(indices), self.force_pos,
                                                   self.force_target, self.force_ptr)
 
+    def per_interaction(self, **values) -> None:
+        """One float field per keyword, an entry per interaction, filled from the (count,)
+        arrays given (None: left at zero). All are allocated before the first is filled."""
+        n = max(self.count, 1)
+        for name in values:
+            setattr(self, name, ti.field(float, n))
+        if self.count:
+            for name, value in values.items():
+                if value is not None:
+                    getattr(self, name).from_numpy(
+                        np.asarray(value, dtype=np.float64).reshape(self.count))
+
     def set_slots(self, slots: np.ndarray) -> None:
         """Store the gather lists of the block slot of every (particle a, particle b) pair.
 

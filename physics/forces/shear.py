@@ -9,7 +9,6 @@ Damping on the shear rate: F = −β_h k (∇φ·v) ∇φ.
 """
 
 
-import numpy as np
 import taichi as ti
 
 from physics.forces.angle import angle_geometry, cosine_energy_terms
@@ -34,13 +33,8 @@ class ShearForce(InteractionSet):
 
     def __init__(self, indices, rest_angle, stiffness, damping_time):
         super().__init__(indices)
-        n = max(self.count, 1)
-        self.rest_angle = ti.field(float, n)
-        self.stiffness = ti.field(float, n)
+        self.per_interaction(rest_angle=rest_angle, stiffness=stiffness)
         self.damping_time = float(damping_time)
-        if self.count:
-            self.rest_angle.from_numpy(np.asarray(rest_angle, dtype=np.float64))
-            self.stiffness.from_numpy(np.asarray(stiffness, dtype=np.float64))
 
     @ti.func
     def evaluate(self, k, x: ti.template(), v: ti.template(), psd: ti.template()):

@@ -13,7 +13,6 @@ as k = G·A; the slip limit is γ_y [rad].
 """
 
 
-import numpy as np
 import taichi as ti
 
 from physics.forces.angle import angle_geometry
@@ -35,10 +34,7 @@ class ShearFriction(SliderSet):
 
     def __init__(self, indices, rest_angle, stiffness, limit):
         super().__init__(indices, stiffness, limit)
-        n = max(self.count, 1)
-        self.rest_angle = ti.field(float, n)
-        if self.count:
-            self.rest_angle.from_numpy(np.asarray(rest_angle, dtype=np.float64))
+        self.per_interaction(rest_angle=rest_angle)
 
     @ti.func
     def measure(self, k, x: ti.template()):

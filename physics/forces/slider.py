@@ -28,7 +28,6 @@ Subclasses provide the ti.func ``measure(k, x)`` → (q, ∇q as a (3, 3) matrix
 """
 
 
-import numpy as np
 import taichi as ti
 
 from physics.forces.interaction import InteractionSet
@@ -49,14 +48,8 @@ class SliderSet(InteractionSet):
 
     def __init__(self, indices, stiffness, limit):
         super().__init__(indices)
-        n = max(self.count, 1)
-        self.stiffness = ti.field(float, n)
-        self.limit = ti.field(float, n)
-        self.plastic = ti.field(float, n)  # q_p
+        self.per_interaction(stiffness=stiffness, limit=limit, plastic=None)  # plastic: q_p
         self.commit_each_step = True
-        if self.count:
-            self.stiffness.from_numpy(np.asarray(stiffness, dtype=np.float64))
-            self.limit.from_numpy(np.asarray(limit, dtype=np.float64))
 
     @ti.func
     def refresh(self, k, x: ti.template()):

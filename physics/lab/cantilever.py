@@ -319,7 +319,7 @@ def settle_cantilevers(scene: CantileverScene, *, dt: float = DEFAULT_DT,
     tolerance, max_iterations : CG relative residual and iteration cap per step
 
     A bending friction (Material.bending_friction_*) is held to the flat strip's history for
-    the whole settle (its commits deferred, physics.forces.bending_friction): the strip of
+    the whole settle (its commits deferred, physics.forces.slider): the strip of
     ASTM D1388 is pushed out slowly, so it bends monotonically from flat, and the rest
     state of that loading does not depend on the settle's path (the elastica start, the
     swings on the way down).

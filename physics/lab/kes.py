@@ -330,10 +330,10 @@ def run_kes_curves(material: Material, *, spacing: float,
 # ------------------------------------------------------------------ the KES figures
 
 
-def _branches(load: np.ndarray, steps: int):
-    """Index ranges of the cycle's branches: rising 0 → max, falling max → −max, rising
-    −max → 0 (cyclic tests)."""
-    return (slice(0, steps + 1), slice(steps, 3 * steps + 1), slice(3 * steps, 4 * steps + 1))
+def _falling(steps: int) -> slice:
+    """Index range of the cycle's falling branch, max → −max (cyclic tests: 0 → max → −max
+    → 0 in 4·steps increments)."""
+    return slice(steps, 3 * steps + 1)
 
 
 def _at(load, response, value):
@@ -349,7 +349,7 @@ def _mean_slope(load, response, steps, lo, hi):
     on both sides (the first, virgin branch starts from rest: a friction's corner at the yield
     point would sit between its first two increments).
     """
-    _, down, _ = _branches(load, steps)
+    down = _falling(steps)
     ld, rd = load[down], response[down]
     s_pos = (_at(ld, rd, hi) - _at(ld, rd, lo)) / (hi - lo)
     s_neg = (_at(ld, rd, -lo) - _at(ld, rd, -hi)) / (hi - lo)
@@ -359,7 +359,7 @@ def _mean_slope(load, response, steps, lo, hi):
 def _loop_width(load, response, steps, at):
     """Loop width at ±``at`` from the falling branch f: the rising branch at +at is −f(−at)
     by the cycle's point symmetry, so the width is |f(at) + f(−at)|."""
-    _, down, _ = _branches(load, steps)
+    down = _falling(steps)
     return abs(_at(load[down], response[down], at) + _at(load[down], response[down], -at))
 
 
