@@ -122,28 +122,36 @@ class ImplicitEuler(Integrator):
     def step(self, state, control, dt: float) -> StepReport:
         if self.max_strain_change <= 0.0:
             return self._step(state, control, dt, check=False)
-        # Steps after a rejected one start halved as often as it needed; two clean steps in a
-        # row double the step again (a failed attempt costs a whole solve).
-        level = self._level
-        parts = 2 ** level
-        before = self.halvings
+        # Substeps after a rejected one are taken halved as often as it needed; two clean
+        # substeps in a row double them again, within the step as across steps (a failed
+        # attempt costs a whole solve, and so does a substep smaller than it need be). The
+        # step is counted in units of its smallest substep, dt / 2^max_halvings, so the
+        # substeps add up to dt exactly.
+        unit = dt / 2 ** self.max_halvings
+        left = 2 ** self.max_halvings
         if self.phase_times is not None:  # the copies that undo a step are "other" time
             self.phase_times.start()
             self._timing_started = True
+        reports = []
         try:
-            reports = [self._controlled(state, control, dt / parts, self.max_halvings - level)
-                       for _ in range(parts)]
+            while left > 0:
+                level = self._level
+                units = min(2 ** (self.max_halvings - level), left)
+                before = self.halvings
+                reports.append(self._controlled(state, control, units * unit,
+                                                self.max_halvings - level))
+                left -= units
+                if self.halvings > before:
+                    self._level = min(level + 1, self.max_halvings)
+                    self._clean = 0
+                else:
+                    self._clean += 1
+                    if level > 0 and self._clean >= 2:
+                        self._level = level - 1
+                        self._clean = 0
         finally:
             self._timing_started = False
         self._lap("other")
-        if self.halvings > before:
-            self._level = min(level + 1, self.max_halvings)
-            self._clean = 0
-        else:
-            self._clean += 1
-            if level > 0 and self._clean >= 2:
-                self._level = level - 1
-                self._clean = 0
         return _merged(reports, dt)
 
     def reset_control(self) -> None:
