@@ -20,6 +20,7 @@ from physics.forces.stretch import StretchForce
 from physics.linalg.bsr import BlockSparseMatrix, build_pattern
 from physics.material import Material
 from physics.model import ClothModel
+from physics.particle_grid import ParticleGrid
 from physics.sewing import DEFAULT_TOLERANCE_FRACTION, make_seam_set
 
 
@@ -55,10 +56,11 @@ class ClothBuilder:
         self._seams: list[tuple[str, np.ndarray]] = []
         self._seam_bend: list[tuple] = []
         self.particle_count = 0
-        self.grids: list[tuple[int, int, int]] = []  # (offset, rows, cols)
+        self.grids: list[ParticleGrid] = []
 
     def add_grid(self, rest: np.ndarray, positions: np.ndarray, shape: tuple[int, int],
-                 grain: tuple[float, float] = (1.0, 0.0)) -> int:
+                 grain: tuple[float, float] = (1.0, 0.0),
+                 mask: np.ndarray | None = None) -> int:
         """Add a particle grid; returns the global index of its first particle.
 
         Parameters
@@ -67,96 +69,130 @@ class ClothBuilder:
         positions : (rows·cols, 3) float, initial 3D positions [m]
         shape : (rows, cols), both ≥ 2
         grain : (2,) warp direction in the rest plane
+        mask : (rows, cols) bool, the crossings that carry a particle (default all): the grid
+            clipped to an outline, its threads cut where the outline crosses them. Only the
+            cells with a particle at all four corners are cloth; crossings of the mask that
+            belong to no such cell get no particle either. The particles are numbered in
+            row-major order of the crossings they sit on (``self.grids[-1].ids`` maps them);
+            the entries of ``rest`` and ``positions`` off the mask are not used.
         """
         rows, cols = shape
-        rest = np.asarray(rest, dtype=np.float64).reshape(rows, cols, 2)
-        positions = np.asarray(positions, dtype=np.float64).reshape(rows * cols, 3)
         if rows < 2 or cols < 2:
             raise PhysicsInputError(f"a particle grid needs at least 2×2 particles, got {shape}")
-        if not (np.isfinite(rest).all() and np.isfinite(positions).all()):
+        rest = np.asarray(rest, dtype=np.float64).reshape(rows, cols, 2)
+        positions = np.asarray(positions, dtype=np.float64).reshape(rows * cols, 3)
+        if mask is None:
+            cell_on = np.ones((rows - 1, cols - 1), dtype=bool)
+        else:
+            mask = np.asarray(mask, dtype=bool).reshape(rows, cols)
+            cell_on = mask[:-1, :-1] & mask[:-1, 1:] & mask[1:, :-1] & mask[1:, 1:]
+            if not cell_on.any():
+                raise PhysicsInputError("the grid's mask leaves no cell with four particles")
+        node_on = np.zeros((rows, cols), dtype=bool)
+        for dr in (0, 1):
+            for dc in (0, 1):
+                node_on[dr:rows - 1 + dr, dc:cols - 1 + dc] |= cell_on
+        on = node_on.ravel()
+        if not (np.isfinite(rest.reshape(-1, 2)[on]).all() and np.isfinite(positions[on]).all()):
             raise PhysicsInputError("particle grid coordinates must be finite")
         g = np.asarray(grain, dtype=np.float64)
         g = g / np.linalg.norm(g)
         off = self.particle_count
-        ids = off + np.arange(rows * cols).reshape(rows, cols)
+        count = int(on.sum())
+        # Elements are built on crossing numbers k = r·cols + c, then kept where all their
+        # crossings carry particles and renumbered to global particle indices.
+        ids = np.arange(rows * cols).reshape(rows, cols)
+        gid = np.full(rows * cols, -1, dtype=np.int64)
+        gid[on] = off + np.arange(count)
         m = self.material
 
-        p00, p10 = rest[:-1, :-1].reshape(-1, 2), rest[:-1, 1:].reshape(-1, 2)
-        p01, p11 = rest[1:, :-1].reshape(-1, 2), rest[1:, 1:].reshape(-1, 2)
+        flat = np.where(node_on[..., None], rest, 0.0).reshape(-1, 2)
+        p00, p10 = flat[ids[:-1, :-1].ravel()], flat[ids[:-1, 1:].ravel()]
+        p01, p11 = flat[ids[1:, :-1].ravel()], flat[ids[1:, 1:].ravel()]
         cell_area = _quad_area(p00, p10, p11, p01).reshape(rows - 1, cols - 1)
-        if (cell_area <= 0).any():
+        if (cell_area[cell_on] <= 0).any():
             raise PhysicsInputError("particle grid has inverted or degenerate cells")
+        cell_area = np.where(cell_on, cell_area, 0.0)
         node_area = np.zeros((rows, cols))
         for dr in (0, 1):
             for dc in (0, 1):
                 node_area[dr:rows - 1 + dr, dc:cols - 1 + dc] += cell_area / 4.0
 
         # Stretch: threads along columns (u) and rows (v); width = area share / rest length.
+        # A thread segment between two particles that borders no cell is not cloth.
         pad = np.zeros((1, cols - 1))
         share_u = 0.5 * (np.vstack([pad, cell_area]) + np.vstack([cell_area, pad]))
         padc = np.zeros((rows - 1, 1))
         share_v = 0.5 * (np.hstack([padc, cell_area]) + np.hstack([cell_area, padc]))
         for a, b, share in ((ids[:, :-1], ids[:, 1:], share_u), (ids[:-1, :], ids[1:, :], share_v)):
-            ra = rest.reshape(-1, 2)[(a - off).ravel()]
-            rb = rest.reshape(-1, 2)[(b - off).ravel()]
-            d = rb - ra
+            keep = share.ravel() > 0.0
+            a, b = a.ravel()[keep], b.ravel()[keep]
+            d = flat[b] - flat[a]
             l0 = np.linalg.norm(d, axis=1)
-            width = share.ravel() / l0
+            width = share.ravel()[keep] / l0
             cos2, sin2 = _grain_weights(d, g)
-            self._stretch.append((np.stack([a.ravel(), b.ravel()], 1), l0, width * cos2,
+            self._stretch.append((np.stack([gid[a], gid[b]], 1), l0, width * cos2,
                                   width * sin2))
 
         # Shear: one triple per cell corner, (corner, neighbour along u, neighbour along v).
-        i00, i10 = ids[:-1, :-1].ravel(), ids[:-1, 1:].ravel()
-        i01, i11 = ids[1:, :-1].ravel(), ids[1:, 1:].ravel()
-        flat = rest.reshape(-1, 2)
-        corner_area = cell_area.ravel() / 4.0
+        cells = cell_on.ravel()
+        i00, i10 = ids[:-1, :-1].ravel()[cells], ids[:-1, 1:].ravel()[cells]
+        i01, i11 = ids[1:, :-1].ravel()[cells], ids[1:, 1:].ravel()[cells]
+        corner_area = cell_area.ravel()[cells] / 4.0
         for o, a, b in ((i00, i10, i01), (i10, i00, i11), (i01, i11, i00), (i11, i01, i10)):
-            e1 = flat[a - off] - flat[o - off]
-            e2 = flat[b - off] - flat[o - off]
+            e1 = flat[a] - flat[o]
+            e2 = flat[b] - flat[o]
             cosang = np.sum(e1 * e2, 1) / (np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1))
             phi0 = np.arccos(np.clip(cosang, -1, 1))
-            self._shear.append((np.stack([o, a, b], 1), phi0, m.shear * corner_area))
+            triple = np.stack([gid[o], gid[a], gid[b]], 1)
+            self._shear.append((triple, phi0, m.shear * corner_area))
             if m.has_shear_friction:
                 gamma_y = m.shear_yield_angle
                 self._shear_friction.append((
-                    np.stack([o, a, b], 1), phi0, m.shear_friction / gamma_y * corner_area,
+                    triple, phi0, m.shear_friction / gamma_y * corner_area,
                     np.full(len(o), gamma_y)))
 
-        # Bending: triples along both thread directions, with the particles across each
-        # triple's middle (one-sided on the edge) for the bending friction's frame.
+        # Bending: triples of consecutive particles along both thread directions (both
+        # segments cloth), with the particles across each triple's middle (one-sided on the
+        # edge, the middle itself where the cloth has none) for the bending friction's frame.
         rr, cc = np.indices((rows, cols))
         across_u = (ids[np.maximum(rr[:, 1:-1] - 1, 0), cc[:, 1:-1]],
                     ids[np.minimum(rr[:, 1:-1] + 1, rows - 1), cc[:, 1:-1]])
         across_v = (ids[rr[1:-1, :], np.maximum(cc[1:-1, :] - 1, 0)],
                     ids[rr[1:-1, :], np.minimum(cc[1:-1, :] + 1, cols - 1)])
-        for a, b, c, (d, e) in ((ids[:, :-2], ids[:, 1:-1], ids[:, 2:], across_u),
-                                (ids[:-2, :], ids[1:-1, :], ids[2:, :], across_v)):
-            if a.size == 0:
+        both_u = (share_u[:, :-1] > 0.0) & (share_u[:, 1:] > 0.0)
+        both_v = (share_v[:-1, :] > 0.0) & (share_v[1:, :] > 0.0)
+        for a, b, c, (d, e), both in (
+                (ids[:, :-2], ids[:, 1:-1], ids[:, 2:], across_u, both_u),
+                (ids[:-2, :], ids[1:-1, :], ids[2:, :], across_v, both_v)):
+            keep = both.ravel()
+            if not keep.any():
                 continue
-            fa, fb, fc = (flat[t.ravel() - off] for t in (a, b, c))
+            a, b, c, d, e = (t.ravel()[keep] for t in (a, b, c, d, e))
+            d = np.where(on[d], d, b)
+            e = np.where(on[e], e, b)
+            fa, fb, fc = flat[a], flat[b], flat[c]
             lbar = 0.5 * (np.linalg.norm(fb - fa, axis=1) + np.linalg.norm(fc - fb, axis=1))
             cos2, sin2 = _grain_weights(fc - fa, g)
             rigidity = m.bending_warp * cos2 + m.bending_weft * sin2
-            k = rigidity * node_area.ravel()[b.ravel() - off] / lbar ** 2
-            self._bend.append((np.stack([a.ravel(), b.ravel(), c.ravel()], 1), k,
-                               m.damping_bending * 4.0 * k / lbar ** 2))
+            k = rigidity * node_area.ravel()[b] / lbar ** 2
+            triple = np.stack([gid[a], gid[b], gid[c]], 1)
+            self._bend.append((triple, k, m.damping_bending * 4.0 * k / lbar ** 2))
             if m.has_bending_friction:
                 hb = m.bending_friction_warp * cos2 + m.bending_friction_weft * sin2
                 kappa_y = m.friction_yield_curvature
                 self._bend_friction.append((
-                    np.stack([a.ravel(), b.ravel(), c.ravel()], 1),
-                    np.stack([d.ravel(), e.ravel()], 1),
-                    hb / kappa_y * node_area.ravel()[b.ravel() - off] / lbar ** 2,
+                    triple, np.stack([gid[d], gid[e]], 1),
+                    hb / kappa_y * node_area.ravel()[b] / lbar ** 2,
                     kappa_y * lbar))
 
         tri = np.concatenate([np.stack([i00, i10, i11], 1), np.stack([i00, i11, i01], 1)])
-        self._tris.append(tri)
-        self._rest.append(rest.reshape(-1, 2))
-        self._pos.append(positions)
-        self._area.append(node_area.ravel())
-        self.grids.append((off, rows, cols))
-        self.particle_count += rows * cols
+        self._tris.append(gid[tri])
+        self._rest.append(flat[on])
+        self._pos.append(positions[on])
+        self._area.append(node_area.ravel()[on])
+        self.grids.append(ParticleGrid(gid.reshape(rows, cols)))
+        self.particle_count += count
         return off
 
     def _bending_coefficients(self, rigidity, area, rest_length) -> tuple[np.ndarray, ...]:

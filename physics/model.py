@@ -27,7 +27,8 @@ class ClothModel:
     stretch, shear, bending : the interaction sets (physics.forces)
     seams : physics.sewing.SeamSet or None, the seam pairs (their force is in ``forces``)
     system : the block-sparse matrix whose pattern covers every interaction
-    grids : list of (offset, rows, cols), the particle grids (panels) in the flat pattern
+    grids : list of physics.particle_grid.ParticleGrid, the particle grids (panels) in the flat
+        pattern
     """
 
     def __init__(self, *, material: Material, rest: np.ndarray, positions: np.ndarray,

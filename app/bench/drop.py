@@ -103,9 +103,7 @@ def reset(model, state, colliders, integ=None) -> None:
     state.cons_normal.fill(0.0)
     state.time = 0.0
     for c in colliders:
-        for name in ("contact", "marked"):
-            if hasattr(c, name):
-                getattr(c, name).fill(0)
+        c.reset()
 
 
 def on_sphere(x: np.ndarray, thickness: float) -> tuple[bool, float, float]:

@@ -97,6 +97,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                        help="specimen diameter in cm: 24, 30 or 36 (default 30)")
     drape.add_argument("--runs", type=int, default=DRAPE_RUNS, metavar="N",
                        help=f"perturbed starts (fixed seeds 0..N-1; default {DRAPE_RUNS})")
+    drape.add_argument("--mesh", default="cut", metavar="MESH",
+                       help="cut (default): straight warp and weft threads cut to the circle, "
+                            "as a specimen is cut from the cloth; coons: one grid bent onto "
+                            "the disc, its threads following the hem (for comparison)")
     drape.set_defaults(func=run_drape)
     kes = tests.add_parser(
         "kes", help="virtual KES-FB: tensile, shear and bending, recovered vs input",
@@ -318,13 +322,18 @@ def run_drape(args: argparse.Namespace) -> int:
                         f"(at most {0.25 * (diameter - DISC_DIAMETER):g} m)")
     fabric, defaults = _prepare(args)
     init_taichi(args.arch, deterministic=True)  # one CPU thread: a rerun gives the same DC
+    from physics.lab.drape import DRAPE_MESHES
     from physics.lab.drape import run_drape as simulate_drape
     from physics.material import Material
+
+    if args.mesh not in DRAPE_MESHES:
+        raise UserError(f"--mesh must be one of {', '.join(DRAPE_MESHES)}, got {args.mesh!r}")
 
     options = {} if DRAPE_MAX_STEPS is None else {"max_steps": DRAPE_MAX_STEPS}
     result = simulate_drape(Material.from_fabric(fabric, hysteresis=args.hysteresis),
                             spacing=args.spacing,
-                            runs=args.runs, specimen_diameter=diameter, **options)
+                            runs=args.runs, specimen_diameter=diameter, mesh=args.mesh,
+                            **options)
     figures = drape_figures(result)
     print(format_drape(fabric.name, args.spacing, figures, defaults))
     its = result.cg_iterations
@@ -333,6 +342,7 @@ def run_drape(args: argparse.Namespace) -> int:
           f"max {its.max()}")
     if args.json is not None:
         payload = {"test": "drape", "fabric": fabric.name, "spacing_m": args.spacing,
+                   "mesh": args.mesh,
                    "hysteresis": args.hysteresis,
                    "kes": fabric.kes.to_dict(), "defaults_used": defaults, **figures,
                    "steps": result.steps, "settled": result.settled,

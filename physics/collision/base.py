@@ -223,6 +223,16 @@ class Collider:
         self._time_before = 0.0
         self._time_assemble = 0.0
 
+    #: Per-particle fields that carry history from step to step (all start at zero).
+    state_fields = ("contact", "contact_normal", "marked", "marked_kind", "marked_normal",
+                    "predicted", "stick", "normal_force", "slide_dir", "x_after", "stats")
+
+    def reset(self) -> None:
+        """Forget every contact: as built, for a scene restarted from its start."""
+        for name in self.state_fields:
+            getattr(self, name).fill(0)
+        self.steps = 0
+
     def set_friction(self, friction_static: float, friction_kinetic: float) -> None:
         """Change the Coulomb coefficients μ_s ≥ μ_k ≥ 0 [-] (e.g. between sewing and draping)."""
         if not (friction_static >= friction_kinetic >= 0.0):

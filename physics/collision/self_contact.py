@@ -550,6 +550,12 @@ class SelfContact:
     def before_step(self, state, dt: float) -> None:
         """Nothing: the repulsion is part of the solve (``assemble``)."""
 
+    def reset(self) -> None:
+        """Forget the crossing guard's history (a scene restarted from its start); everything
+        else is rebuilt every step."""
+        self.stuck.fill(0)
+        self.guarded.fill(0)
+
     @ti.kernel
     def _count_guarded(self):
         for i in range(self.n):

@@ -9,18 +9,19 @@ orthographic top view) of area A_shadow gives the drape coefficient
 (1 for a specimen that stays flat, → 0 for one that hangs straight down), and the waves of
 the hem are the nodes (folds).
 
-Scene. The specimen is meshed as ONE Coons (transfinite) patch over four quarter-circle
-boundaries (corners at 45°, 135°, 225°, 315°): a particle grid the builder takes as it is,
-with straight, regular threads near the centre and threads that follow the circle near the
-hem (a square grid clipped to the circle is no rows × cols grid; a polar grid would need a
-seam and a degenerate centre). Any single grid on a disc has four boundary nodes where two
-grid lines meet almost collinearly (the patch corners) and sliver cells next to them: the
-shear of crossings whose rest angle is outside :data:`FLAT_CROSSING_DEG` is switched off
-(:func:`release_flat_crossings`), since its acos-based force is singular there. The mesh's
-four-fold symmetry shows in where the nodes form at coarse spacings. The warp (grain) is
-along x. The support disc is a :class:`physics.collision.disc.
-DiscCollider` (a 5 mm thick cylinder); the particles inside the disc radius are pinned (the
-upper clamping disc of the standard). Self-contact (:class:`physics.collision.SelfContact`)
+Scene. The specimen is cut from the cloth as in the lab: a square grid of straight warp (x)
+and weft threads, of which the cells whose centre lies inside the circle are kept
+(:func:`cut_grid`; the builder's grid mask), so the hem is a staircase of the grid's spacing
+and every thread crossing is square. ``mesh="coons"`` meshes it instead as one Coons patch
+over four quarter-circle boundaries (:func:`disc_grid`), whose grid lines, the model's
+threads, follow the hem: that is a different specimen (as if woven in circles), with sliver
+cells at the four patch corners whose shear is switched off (:func:`release_flat_crossings`,
+its acos-based force is singular there), and its figures depend on the mesh (Kim & Lee's
+grade A silk: DC 64.9 / 55.6 / 21.5 % at 1 / 0.5 / 0.25 cm, the last with flat lobes at the
+patch corners; the cut specimen of a silk with B = 0.28 gf·cm²/cm: 70.5 / 74.5 / 71.8 %).
+The support disc is a :class:`physics.collision.disc.DiscCollider` (a 5 mm thick
+cylinder); the particles inside the disc radius are pinned (the upper clamping disc of the
+standard). Self-contact (:class:`physics.collision.SelfContact`)
 keeps folds from passing through each other. The specimen starts flat, with a small smooth
 out-of-plane perturbation of its hanging ring
 
@@ -105,6 +106,17 @@ SETTLE_MIN_STEPS = 60
 SETTLE_CG_TOLERANCE = 1e-3
 """Relative CG residual per settling step (as the cantilever: the fixed point is unchanged)."""
 
+SETTLE_PRECONDITIONER = "two-level"
+"""CG preconditioner while settling (physics.linalg.pcg.PRECONDITIONERS): thread-line solves
+plus rigid patch motions, as the garment pipeline. On the "coons" mesh block Jacobi gives the
+same DC at 1 cm (silk with B = 0.28: 56.92 % either way, 180 against 36 iterations per
+step) but stalls on finer meshes: at 0.5 cm most steps end at the 500-iteration cap, and at
+0.25 cm the unsolved steps fold the specimen on to 40.2 %, where the two-level solve settles
+at 56.2 % (mean 102 iterations)."""
+
+DRAPE_MESHES = ("cut", "coons")
+"""How the specimen is meshed (:func:`build_drape`)."""
+
 FLAT_CROSSING_DEG = (20.0, 160.0)
 """Crossings of the disc mesh with a rest angle outside this range [deg] carry no shear
 (:func:`release_flat_crossings`)."""
@@ -160,6 +172,28 @@ def disc_grid(radius: float, cells: int) -> np.ndarray:
             - ((1 - u) * (1 - v) * p00 + u * (1 - v) * p10 + (1 - u) * v * p01 + u * v * p11))
 
 
+def cut_grid(radius: float, cells: int) -> tuple[np.ndarray, np.ndarray]:
+    """A square grid of straight threads cut to a disc, as a specimen is cut from the cloth.
+
+    Returns the (cells+1, cells+1, 2) crossings [m] of a square of side 2·radius (warp along
+    x) and the (cells+1, cells+1) mask of those that carry a particle: the corners of every
+    cell whose centre lies inside the circle, so that the cells' area is the disc's on
+    average and the hem is a staircase of the grid's spacing.
+    """
+    radius = _positive("radius", radius)
+    if cells < 2:
+        raise PhysicsInputError(f"a disc grid needs at least 2 cells a side, got {cells}")
+    t = np.linspace(-radius, radius, cells + 1)
+    grid = np.stack(np.meshgrid(t, t), axis=-1)  # [row, col] = (x = t[col], y = t[row])
+    mid = 0.5 * (t[1:] + t[:-1])
+    inside = np.hypot(*np.meshgrid(mid, mid)) <= radius
+    mask = np.zeros((cells + 1, cells + 1), dtype=bool)
+    for dr in (0, 1):
+        for dc in (0, 1):
+            mask[dr:cells + dr, dc:cells + dc] |= inside
+    return grid, mask
+
+
 def start_perturbation(rest: np.ndarray, inner: float, outer: float, seed: int, *,
                        amplitude: float = PERTURBATION_AMPLITUDE,
                        modes: int = PERTURBATION_MODES) -> np.ndarray:
@@ -211,14 +245,14 @@ def build_drape(material: Material, *, spacing: float,
                 disc_diameter: float = DISC_DIAMETER, seeds: Sequence[int] = (0,),
                 self_contact: bool = True, perturbation: float = PERTURBATION_AMPLITUDE,
                 rigidities: Sequence[tuple[float, float, float]] | None = None,
-                contact_margin: float = DEFAULT_MARGIN) -> DrapeScene:
+                contact_margin: float = DEFAULT_MARGIN, mesh: str = "cut") -> DrapeScene:
     """Build one specimen per seed, side by side along x, each clamped on its own disc.
 
     Parameters
     ----------
     material : Material
-    spacing : float, particle spacing along the centre lines of the specimen [m] (round(D/s)
-        cells a side; the hem's spacing is π/4 of it)
+    spacing : float, particle spacing [m] (round(D/s) cells across the specimen; on the
+        "coons" mesh along its centre lines, the hem's spacing being π/4 of it)
     specimen_diameter, disc_diameter : float, D and d [m], D > d
     seeds : sequence of int, one specimen (run) per seed
     self_contact : bool, add self-repulsion and the crossing guard
@@ -227,7 +261,13 @@ def build_drape(material: Material, *, spacing: float,
         bending and shear rigidity in place of the material's (:func:`set_specimen_rigidity`);
         None: the material's for every specimen
     contact_margin : float, proximity margin of the disc contact beyond the thickness [m]
+    mesh : "cut" (default, :func:`cut_grid`: straight warp and weft threads cut to the
+        circle, as the specimen is cut from the cloth) or "coons" (:func:`disc_grid`: one
+        grid bent onto the disc, its threads following the hem; kept for comparison)
     """
+    if mesh not in DRAPE_MESHES:
+        raise PhysicsInputError(f"drape mesh must be one of {', '.join(DRAPE_MESHES)}, "
+                                f"got {mesh!r}")
     big = _positive("specimen diameter", specimen_diameter)
     small = _positive("disc diameter", disc_diameter)
     spacing = _positive("spacing", spacing)
@@ -241,20 +281,25 @@ def build_drape(material: Material, *, spacing: float,
                                 f"{len(seeds)} specimens")
     radius, inner = 0.5 * big, 0.5 * small
     cells = max(int(round(big / spacing)), 4)  # the centre lines span D
-    grid = disc_grid(radius, cells)
-    rest = grid.reshape(-1, 2)
+    if mesh == "cut":
+        grid, mask = cut_grid(radius, cells)
+    else:
+        grid, mask = disc_grid(radius, cells), None
+    crossings = grid.reshape(-1, 2)
     shape = (cells + 1, cells + 1)
-    clamped = np.linalg.norm(rest, axis=1) < inner
     height = DISC_TOP + material.thickness
     builder = ClothBuilder(material)
     specimens, centers = [], []
     for k, seed in enumerate(seeds):
         center = np.array([k * (big + RUN_GAP), DISC_TOP, 0.0])
-        dy = start_perturbation(rest, inner, radius, seed, amplitude=perturbation)
-        xyz = np.stack([center[0] + rest[:, 0], height + dy, center[2] + rest[:, 1]], axis=1)
-        offset = builder.add_grid(rest, xyz, shape, grain=(1.0, 0.0))
-        ids = offset + np.arange(len(rest))
-        builder.pin(ids[clamped])
+        dy = start_perturbation(crossings, inner, radius, seed, amplitude=perturbation)
+        xyz = np.stack([center[0] + crossings[:, 0], height + dy,
+                        center[2] + crossings[:, 1]], axis=1)
+        builder.add_grid(crossings, xyz, shape, grain=(1.0, 0.0), mask=mask)
+        layout = builder.grids[-1].ids.ravel()
+        ids = layout[layout >= 0]  # the particles in the grid's row-major order
+        rest = crossings[layout >= 0]
+        builder.pin(ids[np.linalg.norm(rest, axis=1) < inner])
         specimens.append(DrapeSpecimen(seed=int(seed), center=center, particles=ids,
                                        rest=rest.copy(), triangles=np.zeros((0, 3), int)))
         centers.append(center)
@@ -263,7 +308,8 @@ def build_drape(material: Material, *, spacing: float,
         for ids, (b_warp, b_weft, g) in zip((s.particles for s in specimens), rigidities,
                                             strict=True):
             set_specimen_rigidity(model, ids, material, bending=(b_warp, b_weft), shear=g)
-    release_flat_crossings(model)
+    if mesh == "coons":
+        release_flat_crossings(model)
     tris = model.triangles_np
     for s in specimens:
         lo, hi = s.particles[0], s.particles[-1]
@@ -537,7 +583,8 @@ def settle_drape(scene: DrapeScene, *, dt: float = DEFAULT_DT,
                  max_steps: int = DEFAULT_MAX_STEPS, settle_speed: float = SETTLE_SPEED,
                  dc_tolerance: float = DC_TOLERANCE, chunk: int = CHECK_STEPS,
                  tolerance: float = SETTLE_CG_TOLERANCE,
-                 max_iterations: int = 500) -> DrapeResult:
+                 max_iterations: int = 500,
+                 preconditioner: str = SETTLE_PRECONDITIONER) -> DrapeResult:
     """Let every specimen drape under gravity until at rest, then measure each.
 
     The specimens are stepped in chunks of ``chunk`` steps (:func:`physics.lab.settle.settle`
@@ -548,12 +595,17 @@ def settle_drape(scene: DrapeScene, *, dt: float = DEFAULT_DT,
     PhysicsInputError if a particle gets faster than :data:`physics.errors.BLOWUP_SPEED` (a
     blown-up specimen's shadow can stop changing too, at DC ≈ 0). Each call starts from the flat
     start with a new integrator (one that has stepped keeps state, e.g. its last solution,
-    and would not repeat the run).
+    and would not repeat the run) and with the colliders' contacts forgotten. ``tolerance``,
+    ``max_iterations`` and ``preconditioner`` set its CG (relative residual, cap per step,
+    one of physics.linalg.pcg.PRECONDITIONERS).
     """
     model = scene.model
     integrator = make_settle_integrator(model, tolerance=tolerance,
                                         max_iterations=max_iterations,
-                                        colliders=scene.colliders)
+                                        colliders=scene.colliders,
+                                        preconditioner=preconditioner)
+    for collider in scene.colliders:  # contacts and guard history of an earlier settle
+        collider.reset()
     state = model.state()
     steps, iterations = 0, []
     settled, speed = False, math.inf
@@ -579,12 +631,14 @@ def settle_drape(scene: DrapeScene, *, dt: float = DEFAULT_DT,
 
 def run_drape(material: Material, *, spacing: float, runs: int = 1,
               specimen_diameter: float = DEFAULT_SPECIMEN_DIAMETER,
-              disc_diameter: float = DISC_DIAMETER, **settle_options) -> DrapeResult:
-    """Build ``runs`` perturbed specimens (seeds 0 … runs−1) and settle them together."""
+              disc_diameter: float = DISC_DIAMETER, mesh: str = "cut",
+              **settle_options) -> DrapeResult:
+    """Build ``runs`` perturbed specimens (seeds 0 … runs−1, meshed as ``mesh``,
+    :func:`build_drape`) and settle them together."""
     if int(runs) < 1:
         raise PhysicsInputError(f"drape runs must be >= 1, got {runs}")
     scene = build_drape(material, spacing=spacing, specimen_diameter=specimen_diameter,
-                        disc_diameter=disc_diameter, seeds=range(int(runs)))
+                        disc_diameter=disc_diameter, seeds=range(int(runs)), mesh=mesh)
     return settle_drape(scene, **settle_options)
 
 

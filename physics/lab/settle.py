@@ -29,11 +29,12 @@ class SettleResult:
 
 
 def make_settle_integrator(model, *, tolerance: float, max_iterations: int,
-                           colliders: list | tuple = ()):
+                           colliders: list | tuple = (), preconditioner: str = "block-jacobi"):
     """The implicit integrator :func:`settle` uses, with ``colliders`` attached (built
-    collider objects, e.g. from :func:`physics.collision.make_colliders`)."""
+    collider objects, e.g. from :func:`physics.collision.make_colliders`) and CG
+    preconditioned by ``preconditioner`` (physics.linalg.pcg.PRECONDITIONERS)."""
     integrator = make_integrator("implicit", model, tolerance=tolerance,
-                                 max_iterations=max_iterations)
+                                 max_iterations=max_iterations, preconditioner=preconditioner)
     attach_colliders(integrator, list(colliders))
     return integrator
 

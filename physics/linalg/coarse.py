@@ -46,19 +46,24 @@ def patches(particle_count: int, grids, size: int) -> np.ndarray:
     Parameters
     ----------
     particle_count : int
-    grids : iterable of (offset, rows, cols)
+    grids : iterable of physics.particle_grid.ParticleGrid
     size : int, particles per patch side (≥ 2)
     """
     agg = np.full(particle_count, -1, dtype=np.int64)
     count = 0
-    for off, rows, cols in grids:
+    for grid in grids:
+        rows, cols = grid.rows, grid.cols
         # Patches of about `size` particles; a remainder smaller than size/2 joins its neighbour.
         pr = max(1, int(round(rows / size)))
         pc = max(1, int(round(cols / size)))
         r = np.minimum(np.arange(rows) * pr // rows, pr - 1)
         c = np.minimum(np.arange(cols) * pc // cols, pc - 1)
-        agg[off:off + rows * cols] = count + (r[:, None] * pc + c[None, :]).ravel()
-        count += pr * pc
+        patch = r[:, None] * pc + c[None, :]
+        present = grid.ids >= 0
+        # Patches the outline leaves empty get no number.
+        used, local = np.unique(patch[present], return_inverse=True)
+        agg[grid.ids[present]] = count + local
+        count += len(used)
     return agg
 
 
@@ -121,7 +126,7 @@ class CoarseSpace:
     Parameters
     ----------
     particle_count : int
-    grids : iterable of (offset, rows, cols)
+    grids : iterable of physics.particle_grid.ParticleGrid
     row_ptr, col : the fine matrix's CSR block pattern
     size : int, particles per patch side (at least; larger where the coarse level would
         otherwise cost more than a dense one of ``max_unknowns`` unknowns)
@@ -141,7 +146,7 @@ class CoarseSpace:
                  size: int = 8, max_unknowns: int = 600, factored: bool | None = None):
         self.factored = on_cpu() if factored is None else bool(factored)
         grids = list(grids)
-        largest = max((max(r, c) for _, r, c in grids), default=1)
+        largest = max((max(g.rows, g.cols) for g in grids), default=1)
         n = particle_count
         row_ptr = np.asarray(row_ptr, dtype=np.int64)
         col = np.asarray(col, dtype=np.int64)

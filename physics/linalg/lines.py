@@ -32,7 +32,8 @@ def thread_lines(particle_count: int, grids) -> tuple[np.ndarray, np.ndarray]:
     Parameters
     ----------
     particle_count : int
-    grids : iterable of (offset, rows, cols), the particle grids (local k = r·cols + c)
+    grids : iterable of physics.particle_grid.ParticleGrid (a row or column the outline
+        interrupts gives one line per run of particles)
 
     Returns
     -------
@@ -41,11 +42,10 @@ def thread_lines(particle_count: int, grids) -> tuple[np.ndarray, np.ndarray]:
     """
     row_lines, col_lines = [], []
     covered = np.zeros(particle_count, dtype=bool)
-    for off, rows, cols in grids:
-        ids = off + np.arange(rows * cols).reshape(rows, cols)
-        row_lines.extend(ids)
-        col_lines.extend(ids.T)
-        covered[ids.ravel()] = True
+    for grid in grids:
+        covered[grid.ids[grid.ids >= 0]] = True
+        row_lines.extend(grid.row_runs())
+        col_lines.extend(grid.column_runs())
     singles = [np.array([i]) for i in np.flatnonzero(~covered)]
     lines = row_lines + singles + col_lines + singles
     lengths = np.array([len(x) for x in lines], dtype=np.int64)
@@ -61,7 +61,7 @@ class LinePreconditioner:
     Parameters
     ----------
     particle_count : int
-    grids : iterable of (offset, rows, cols)
+    grids : iterable of physics.particle_grid.ParticleGrid
     row_ptr, col : the block-sparse matrix's CSR pattern (physics.linalg.bsr.build_pattern)
     """
 

@@ -1,18 +1,19 @@
 """Cusick drape test (BS 5058) on the cloth model (issue 8).
 
-Geometry first (the disc mesh, the shadow raster, the node count on synthetic profiles), then
-the simulator at a coarse spacing (2 cm, 15 cells across a 30 cm specimen):
+Geometry first (the disc meshes, the shadow raster, the node count on synthetic profiles),
+then the simulator at a coarse spacing (2 cm, 15 cells across a 30 cm specimen cut from
+straight threads):
 
 - a sweep of the bending rigidity B over a decade (0.06–0.6 gf·cm²/cm, bending length
   1.6–3.4 cm) at the fixed weight of the silk preset (150 g/m²): the drape coefficient must
-  fall as B falls, each step by more than a point (the model's DC moves 5–7 points a step);
+  fall as B falls, each step by more than a point (the model's DC moves 3–5 points a step);
 - the similarity rule: the same test scaled by s = 0.5 (disc 9 cm, specimen 15 cm, spacing
   1 cm, so the same 15-cell mesh) with B × s³ must give the same DC within 2 points. At a
   fixed weight the shape depends on B/(w·g·D³) only for a cloth that neither stretches nor
   shears; the model's cloth does both a little, so G and the tensile F_m scale by s and the
   times by √s too (:func:`physics.lab.drape.similar_material`): the test checks that the
-  simulator has no hidden length or time scale. Scaling B alone moved DC by 8–10 points at
-  this spacing (G/(w·g·D) doubles at s = 0.5: shear matters to drape, as Cusick 1965 found);
+  simulator has no hidden length or time scale. Scaling B alone (G/(w·g·D) doubles at s =
+  0.5: shear matters to drape, as Cusick 1965 found) is studied in the README;
 - determinism: one run settled twice gives the same positions bit for bit (one CPU thread);
 - a settle that blows up is an error, not a measurement.
 

@@ -1,0 +1,51 @@
+"""ParticleGrid: where a panel's particles sit in its grid of thread crossings.
+
+A panel is meshed as a grid of ``rows × cols`` thread crossings in its flat pattern (a Coons
+patch, a rectangle, or a rectangle clipped to an outline, e.g. the Cusick drape's circular
+specimen cut from straight threads). The grid keeps, for every crossing, the global index
+of its particle, or −1 where the clipped outline leaves none. The thread-line preconditioner
+(physics.linalg.lines) and the coarse level (physics.linalg.coarse) read the grids' layout
+from here.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+
+
+class ParticleGrid(NamedTuple):
+    """``ids`` : (rows, cols) int, the global particle index at each crossing, −1 where the grid
+    has no particle; a full grid numbers its particles ``offset + r·cols + c``."""
+
+    ids: np.ndarray
+
+    @classmethod
+    def full(cls, offset: int, rows: int, cols: int) -> "ParticleGrid":
+        """A grid with a particle at every crossing, numbered from ``offset`` row by row."""
+        return cls(offset + np.arange(rows * cols).reshape(rows, cols))
+
+    @property
+    def rows(self) -> int:
+        return self.ids.shape[0]
+
+    @property
+    def cols(self) -> int:
+        return self.ids.shape[1]
+
+    def row_runs(self) -> list[np.ndarray]:
+        """The particle sequences along every row (a row that the outline interrupts gives
+        one run per stretch of consecutive particles)."""
+        return _runs(self.ids)
+
+    def column_runs(self) -> list[np.ndarray]:
+        """The particle sequences along every column, as :meth:`row_runs`."""
+        return _runs(self.ids.T)
+
+
+def _runs(lines: np.ndarray) -> list[np.ndarray]:
+    runs = []
+    for line in lines:
+        present = np.concatenate([[0], (line >= 0).astype(np.int8), [0]])
+        edges = np.flatnonzero(np.diff(present))
+        runs.extend(line[a:b] for a, b in zip(edges[::2], edges[1::2], strict=True))
+    return runs
