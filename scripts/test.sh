@@ -17,15 +17,18 @@ SEWING=(tests/app/test_garmentcode_sewing.py)
 # (wall times on this 2-core machine on a slow day, 2026-12-18, one thread each: pipeline
 # 16.0 min, GarmentCode sewing 5.6, garments 3.6, app 5.4, collision 2.8, lab 3.4, physics
 # 6.9: lane A 21.6, lane B 22.1)
+# Clean clone 2026-12-18 afternoon: pipeline 12:23, GarmentCode sewing 4:29 (lane A 16.9 min);
+# garments 2:39, app 3:57, lab 5:12, physics 5:51, collision 2:16 (lane B 20.0): collision
+# moved to lane A.
 lane_a=(
     "pipeline|${HEAVY[*]}"
+    "collision|tests/physics/collision"
 )
 lane_b=(
     "garments|tests/garments"
     "app|tests/app $(printf -- '--ignore=%s ' "${HEAVY[@]}" "${SEWING[@]}")"
     "lab|tests/physics/lab"
     "physics|tests/physics --ignore=tests/physics/collision --ignore=tests/physics/lab"
-    "collision|tests/physics/collision"
 )
 # the GarmentCode sewing runs join the shorter lane when they exist
 if [ -e "${SEWING[0]}" ]; then lane_a+=("garmentcode-sewing|${SEWING[*]}"); fi

@@ -674,7 +674,8 @@ def run_drape_set(materials: Sequence[Material], *, spacing: float, seed: int = 
     return settle_drape(scene, **settle_options)
 
 
-def similar_material(material: Material, scale: float) -> Material:
+def similar_material(material: Material, scale: float, *,
+                     bending_only: bool = False) -> Material:
     """The material of a drape test ``scale`` times as large with the same dimensionless groups.
 
     At a fixed weight w, lengths L → s·L keep the shape of the settled specimen when every
@@ -683,8 +684,13 @@ def similar_material(material: Material, scale: float) -> Material:
     (contact gap) → s·h; and the path to rest (which fold pattern it picks) stays similar
     when times go as √s: Rayleigh times → √s·β and the normal air drag → k/√s (the
     integrator's dt and the settle speed go as √s too, :func:`run_similar_drape`).
+    ``bending_only``: B → s³·B alone, the rest of the fabric as it is (the similarity rule as
+    the textile literature states it, exact for a cloth that neither shears nor stretches).
     """
     s = _positive("scale", scale)
+    if bending_only:
+        return dataclasses.replace(material, bending_warp=material.bending_warp * s ** 3,
+                                   bending_weft=material.bending_weft * s ** 3)
     r = math.sqrt(s)
 
     def law(t):
@@ -703,12 +709,15 @@ def run_similar_drape(material: Material, scale: float, *, spacing: float,
                       seeds: Sequence[int] = (0,),
                       specimen_diameter: float = DEFAULT_SPECIMEN_DIAMETER,
                       disc_diameter: float = DISC_DIAMETER, dt: float = DEFAULT_DT,
-                      settle_speed: float = SETTLE_SPEED, **settle_options) -> DrapeResult:
-    """The drape test of ``material`` scaled by ``scale`` (:func:`similar_material`): disc,
-    specimen, spacing, start perturbation and contact margin × s, dt and settle speed × √s.
-    Its DC is the unscaled test's if the simulator holds the similarity rule."""
+                      settle_speed: float = SETTLE_SPEED, bending_only: bool = False,
+                      **settle_options) -> DrapeResult:
+    """The drape test of ``material`` scaled by ``scale`` (:func:`similar_material`, with
+    ``bending_only``): disc, specimen, spacing, start perturbation and contact margin × s, dt
+    and settle speed × √s. Its DC is the unscaled test's if the simulator holds the
+    similarity rule."""
     s = _positive("scale", scale)
-    scene = build_drape(similar_material(material, s), spacing=spacing * s,
+    scene = build_drape(similar_material(material, s, bending_only=bending_only),
+                        spacing=spacing * s,
                         specimen_diameter=specimen_diameter * s,
                         disc_diameter=disc_diameter * s, seeds=seeds,
                         perturbation=PERTURBATION_AMPLITUDE * s,

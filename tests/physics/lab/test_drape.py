@@ -12,8 +12,10 @@ straight threads):
   fixed weight the shape depends on B/(w·g·D³) only for a cloth that neither stretches nor
   shears; the model's cloth does both a little, so G and the tensile F_m scale by s and the
   times by √s too (:func:`physics.lab.drape.similar_material`): the test checks that the
-  simulator has no hidden length or time scale. Scaling B alone (G/(w·g·D) doubles at s =
-  0.5: shear matters to drape, as Cusick 1965 found) is studied in the README;
+  simulator has no hidden length or time scale;
+- the similarity rule as the literature states it, B × s³ alone, is a study in the README:
+  the perturbed starts spread by 3–4 points (one standard deviation), so a 2-point check
+  needs more starts than a test can settle;
 - determinism: one run settled twice gives the same positions bit for bit (one CPU thread);
 - a settle that blows up is an error, not a measurement.
 
@@ -44,6 +46,7 @@ from physics.lab.drape import (
     run_drape_set,
     run_similar_drape,
     settle_drape,
+    similar_material,
 )
 from physics.lab.settle import settle
 from physics.material import Material
@@ -141,6 +144,15 @@ def test_similarity_rule(sweep, similar):
           f"vs {100 * half:.2f} % (×{SCALE}: B × {SCALE ** 3}, G and F_m × {SCALE})")
     assert similar.settled
     assert abs(half - full) < 0.02
+
+
+def test_bending_only_similarity_scales_bending_alone():
+    silk = silk_with_b(SIMILAR_B)
+    half = similar_material(silk, SCALE, bending_only=True)
+    assert half.bending_warp == pytest.approx(silk.bending_warp * SCALE ** 3)
+    assert half.bending_weft == pytest.approx(silk.bending_weft * SCALE ** 3)
+    assert (half.shear, half.tensile_warp, half.thickness, half.damping_bending) == (
+        silk.shear, silk.tensile_warp, silk.thickness, silk.damping_bending)
 
 
 def test_one_run_is_deterministic(similar):
