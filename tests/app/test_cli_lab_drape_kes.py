@@ -74,6 +74,7 @@ def test_bad_input_one_line_exit_2(capsys, test, argv, words):
     (["--runs", "0"], ["--runs"]),
     (["--diameter", "25"], ["--diameter", "24"]),
     (["--spacing", "0.05"], ["--spacing", "coarse"]),
+    (["--mesh", "polar"], ["--mesh", "cut, coons"]),
 ])
 def test_bad_drape_options_one_line_exit_2(capsys, argv, words):
     assert main(["lab", "drape", "--fabric", "cotton", *argv]) == 2
