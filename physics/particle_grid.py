@@ -15,14 +15,10 @@ import numpy as np
 
 class ParticleGrid(NamedTuple):
     """``ids`` : (rows, cols) int, the global particle index at each crossing, −1 where the grid
-    has no particle; a full grid numbers its particles ``offset + r·cols + c``."""
+    has no particle; the builder numbers a grid's particles consecutively in row-major order
+    (a full grid: ``offset + r·cols + c``)."""
 
     ids: np.ndarray
-
-    @classmethod
-    def full(cls, offset: int, rows: int, cols: int) -> "ParticleGrid":
-        """A grid with a particle at every crossing, numbered from ``offset`` row by row."""
-        return cls(offset + np.arange(rows * cols).reshape(rows, cols))
 
     @property
     def rows(self) -> int:
