@@ -314,7 +314,10 @@ def run_drape(args: argparse.Namespace) -> int:
         raise UserError(f"--diameter must be one of {', '.join(map(str, DRAPE_DIAMETERS_CM))} "
                         f"(cm, BS 5058), got {args.diameter}")
     diameter = args.diameter / 100.0
-    from physics.lab.drape import DISC_DIAMETER
+    from physics.lab.drape import DISC_DIAMETER, DRAPE_MESHES
+
+    if args.mesh not in DRAPE_MESHES:
+        raise UserError(f"--mesh must be one of {', '.join(DRAPE_MESHES)}, got {args.mesh!r}")
 
     if args.spacing > 0.25 * (diameter - DISC_DIAMETER):
         raise UserError(f"--spacing {args.spacing} m is too coarse for the "
@@ -322,12 +325,8 @@ def run_drape(args: argparse.Namespace) -> int:
                         f"(at most {0.25 * (diameter - DISC_DIAMETER):g} m)")
     fabric, defaults = _prepare(args)
     init_taichi(args.arch, deterministic=True)  # one CPU thread: a rerun gives the same DC
-    from physics.lab.drape import DRAPE_MESHES
     from physics.lab.drape import run_drape as simulate_drape
     from physics.material import Material
-
-    if args.mesh not in DRAPE_MESHES:
-        raise UserError(f"--mesh must be one of {', '.join(DRAPE_MESHES)}, got {args.mesh!r}")
 
     options = {} if DRAPE_MAX_STEPS is None else {"max_steps": DRAPE_MAX_STEPS}
     result = simulate_drape(Material.from_fabric(fabric, hysteresis=args.hysteresis),
