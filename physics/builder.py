@@ -20,7 +20,7 @@ from physics.forces.stretch import StretchForce
 from physics.linalg.bsr import BlockSparseMatrix, build_pattern
 from physics.material import Material
 from physics.model import ClothModel
-from physics.particle_grid import ParticleGrid
+from physics.particle_grid import ParticleGrid, cell_corners
 from physics.sewing import DEFAULT_TOLERANCE_FRACTION, make_seam_set
 
 
@@ -88,10 +88,7 @@ class ClothBuilder:
             cell_on = mask[:-1, :-1] & mask[:-1, 1:] & mask[1:, :-1] & mask[1:, 1:]
             if not cell_on.any():
                 raise PhysicsInputError("the grid's mask leaves no cell with four particles")
-        node_on = np.zeros((rows, cols), dtype=bool)
-        for dr in (0, 1):
-            for dc in (0, 1):
-                node_on[dr:rows - 1 + dr, dc:cols - 1 + dc] |= cell_on
+        node_on = cell_corners(cell_on)
         on = node_on.ravel()
         if not (np.isfinite(rest.reshape(-1, 2)[on]).all() and np.isfinite(positions[on]).all()):
             raise PhysicsInputError("particle grid coordinates must be finite")

@@ -45,3 +45,15 @@ def _runs(lines: np.ndarray) -> list[np.ndarray]:
         edges = np.flatnonzero(np.diff(present))
         runs.extend(line[a:b] for a, b in zip(edges[::2], edges[1::2], strict=True))
     return runs
+
+
+def cell_corners(cells: np.ndarray) -> np.ndarray:
+    """(rows, cols) bool of the crossings at a corner of any cell marked in ``cells``, a
+    (rows − 1, cols − 1) bool array."""
+    cells = np.asarray(cells, dtype=bool)
+    rows, cols = cells.shape[0] + 1, cells.shape[1] + 1
+    corners = np.zeros((rows, cols), dtype=bool)
+    for dr in (0, 1):
+        for dc in (0, 1):
+            corners[dr:rows - 1 + dr, dc:cols - 1 + dc] |= cells
+    return corners

@@ -17,6 +17,17 @@ from physics.forces.interaction import InteractionSet
 COS_LIMIT = 1.0 - 1e-9
 
 
+@ti.func
+def crossing_angle(xo, xa, xb):
+    """The angle φ [rad] between x_a − x_o and x_b − x_o (c = cos φ clamped to ±COS_LIMIT),
+    dφ/dc, d²φ/dc², and c's gradient (3, 3) [1/m] and Hessian (9, 9) [1/m²]
+    (physics.forces.angle.angle_geometry)."""
+    c, grad, hess = angle_geometry(xo, xa, xb, (-1.0, 1.0, 0.0), (-1.0, 0.0, 1.0))
+    c = ti.min(ti.max(c, -COS_LIMIT), COS_LIMIT)
+    s2 = 1.0 - c * c
+    return ti.acos(c), -1.0 / ti.sqrt(s2), -c / (s2 * ti.sqrt(s2)), grad, hess
+
+
 @ti.data_oriented
 class ShearForce(InteractionSet):
     """Crossing triples (o, a, b).
@@ -41,13 +52,9 @@ class ShearForce(InteractionSet):
         o = self.idx[k, 0]
         a = self.idx[k, 1]
         b = self.idx[k, 2]
-        c, grad, hess = angle_geometry(x[o], x[a], x[b], (-1.0, 1.0, 0.0), (-1.0, 0.0, 1.0))
-        c = ti.min(ti.max(c, -COS_LIMIT), COS_LIMIT)
-        s2 = 1.0 - c * c
-        dphi = -1.0 / ti.sqrt(s2)
-        ddphi = -c / (s2 * ti.sqrt(s2))
+        phi, dphi, ddphi, grad, hess = crossing_angle(x[o], x[a], x[b])
         stiff = self.stiffness[k]
-        gamma = ti.acos(c) - self.rest_angle[k]
+        gamma = phi - self.rest_angle[k]
         de = stiff * gamma * dphi
         dde = stiff * (dphi * dphi + gamma * ddphi)
         if ti.static(psd):

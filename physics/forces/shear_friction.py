@@ -15,8 +15,7 @@ as k = G·A; the slip limit is γ_y [rad].
 
 import taichi as ti
 
-from physics.forces.angle import angle_geometry
-from physics.forces.shear import COS_LIMIT
+from physics.forces.shear import crossing_angle
 from physics.forces.slider import SliderSet
 
 
@@ -39,7 +38,6 @@ class ShearFriction(SliderSet):
     @ti.func
     def measure(self, k, x: ti.template()):
         """γ = φ − φ0 [rad] and its gradient (row p = ∂γ/∂x_p) [rad/m]."""
-        c, grad, hess = angle_geometry(x[self.idx[k, 0]], x[self.idx[k, 1]], x[self.idx[k, 2]],
-                                       (-1.0, 1.0, 0.0), (-1.0, 0.0, 1.0))
-        c = ti.min(ti.max(c, -COS_LIMIT), COS_LIMIT)
-        return ti.acos(c) - self.rest_angle[k], (-1.0 / ti.sqrt(1.0 - c * c)) * grad
+        phi, dphi, ddphi, grad, hess = crossing_angle(x[self.idx[k, 0]], x[self.idx[k, 1]],
+                                                      x[self.idx[k, 2]])
+        return phi - self.rest_angle[k], dphi * grad

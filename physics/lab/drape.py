@@ -57,6 +57,7 @@ from physics.collision.disc import DiscCollider
 from physics.errors import BLOWUP_SPEED, PhysicsInputError
 from physics.lab.settle import make_settle_integrator, settle
 from physics.material import Material
+from physics.particle_grid import cell_corners
 
 DISC_DIAMETER = 0.18
 """Diameter d of the supporting (and clamping) discs [m] (BS 5058)."""
@@ -186,12 +187,7 @@ def cut_grid(radius: float, cells: int) -> tuple[np.ndarray, np.ndarray]:
     t = np.linspace(-radius, radius, cells + 1)
     grid = np.stack(np.meshgrid(t, t), axis=-1)  # [row, col] = (x = t[col], y = t[row])
     mid = 0.5 * (t[1:] + t[:-1])
-    inside = np.hypot(*np.meshgrid(mid, mid)) <= radius
-    mask = np.zeros((cells + 1, cells + 1), dtype=bool)
-    for dr in (0, 1):
-        for dc in (0, 1):
-            mask[dr:cells + dr, dc:cells + dc] |= inside
-    return grid, mask
+    return grid, cell_corners(np.hypot(*np.meshgrid(mid, mid)) <= radius)
 
 
 def start_perturbation(rest: np.ndarray, inner: float, outer: float, seed: int, *,
@@ -301,7 +297,7 @@ def build_drape(material: Material, *, spacing: float,
         rest = crossings[layout >= 0]
         builder.pin(ids[np.linalg.norm(rest, axis=1) < inner])
         specimens.append(DrapeSpecimen(seed=int(seed), center=center, particles=ids,
-                                       rest=rest.copy(), triangles=np.zeros((0, 3), int)))
+                                       rest=rest, triangles=np.zeros((0, 3), int)))
         centers.append(center)
     model = builder.finalize()
     if rigidities is not None:
