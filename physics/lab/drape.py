@@ -20,9 +20,10 @@ its acos-based force is singular there), and its figures depend on the mesh (Kim
 grade A silk: DC 64.9 / 55.6 / 21.5 % at 1 / 0.5 / 0.25 cm, the last with flat lobes at the
 patch corners; the cut specimen of a silk with B = 0.28 gf·cm²/cm: 70.5 / 74.5 / 71.8 %).
 The support disc is a :class:`physics.collision.disc.DiscCollider` (a 5 mm thick
-cylinder); the particles inside the disc radius are pinned (the upper clamping disc of the
-standard). Self-contact (:class:`physics.collision.SelfContact`)
-keeps folds from passing through each other. The specimen starts flat, with a small smooth
+cylinder, its contact margin the cloth's thickness: :func:`disc_contact_margin`); the
+particles inside the disc radius are pinned (the upper clamping disc of the standard).
+Self-contact (:class:`physics.collision.SelfContact`) keeps folds from passing through each
+other. The specimen starts flat, with a small smooth
 out-of-plane perturbation of its hanging ring
 
     δy(ρ, θ) = a·((ρ − d/2)/(D/2 − d/2))²·Σ_{m=1..M} c_m cos(mθ + φ_m),
@@ -38,7 +39,9 @@ Measurement. The specimen's triangles are projected onto the floor plane and ras
 flat rest mesh, so a specimen that stays flat gives DC = 1 exactly; A_disc = π d²/4. The
 nodes are the maxima of the shadow's outer radius r(θ) around the circle (1° bins, smoothed
 by a circular Gaussian of :data:`NODE_SMOOTHING_DEG`) whose prominence exceeds
-:data:`NODE_PROMINENCE` of the radius range.
+:data:`NODE_PROMINENCE` of the radius range, counted on r(θ) relative to the flat
+specimen's own outline (:func:`hem_relative_profile`: the staircase hem's corners are no
+folds).
 """
 
 from __future__ import annotations
@@ -52,7 +55,6 @@ import numpy as np
 
 from physics.builder import ClothBuilder
 from physics.collision import make_colliders
-from physics.collision.base import DEFAULT_MARGIN
 from physics.collision.disc import DiscCollider
 from physics.errors import BLOWUP_SPEED, PhysicsInputError
 from physics.lab.settle import make_settle_integrator, settle
@@ -241,7 +243,7 @@ def build_drape(material: Material, *, spacing: float,
                 disc_diameter: float = DISC_DIAMETER, seeds: Sequence[int] = (0,),
                 self_contact: bool = True, perturbation: float = PERTURBATION_AMPLITUDE,
                 rigidities: Sequence[tuple[float, float, float]] | None = None,
-                contact_margin: float = DEFAULT_MARGIN, mesh: str = "cut") -> DrapeScene:
+                contact_margin: float | None = None, mesh: str = "cut") -> DrapeScene:
     """Build one specimen per seed, side by side along x, each clamped on its own disc.
 
     Parameters
@@ -256,7 +258,8 @@ def build_drape(material: Material, *, spacing: float,
     rigidities : one (B_warp [N·m], B_weft [N·m], G [N/(m·rad)]) per seed, the specimen's own
         bending and shear rigidity in place of the material's (:func:`set_specimen_rigidity`);
         None: the material's for every specimen
-    contact_margin : float, proximity margin of the disc contact beyond the thickness [m]
+    contact_margin : float, proximity margin of the disc contact beyond the thickness [m];
+        None: the cloth's thickness (:func:`disc_contact_margin`)
     mesh : "cut" (default, :func:`cut_grid`: straight warp and weft threads cut to the
         circle, as the specimen is cut from the cloth) or "coons" (:func:`disc_grid`: one
         grid bent onto the disc, its threads following the hem; kept for comparison)
@@ -312,11 +315,27 @@ def build_drape(material: Material, *, spacing: float,
         s.triangles = tris[(tris[:, 0] >= lo) & (tris[:, 0] <= hi)]
     colliders = make_colliders(model, [{"kind": "self"}]) if self_contact else []
     colliders.append(DiscCollider(model, np.array(centers), inner, height=DISC_THICKNESS,
-                                  thickness=material.thickness, margin=contact_margin,
+                                  thickness=material.thickness,
+                                  margin=(disc_contact_margin(material) if contact_margin is None
+                                          else contact_margin),
                                   friction=(material.friction_static,
                                             material.friction_kinetic)))
     return DrapeScene(model=model, specimens=specimens, specimen_diameter=big,
                       disc_diameter=small, colliders=colliders)
+
+
+def disc_contact_margin(material: Material) -> float:
+    """Proximity margin of the support disc's contact [m]: the cloth's thickness.
+
+    Not the colliders' 1 mm default: the particles at the rim rest within that margin without
+    touching (the cloth bends down over the edge there), and a constrained contact is put on
+    the offset surface after every step, so they were moved by up to the margin against
+    their threads, sprang off, were released and came back, a flip every other step that
+    kept the specimen moving at 2–7 cm/s (Kim & Lee's grade A silk at 1 cm: 12 rim contacts,
+    7–8 of them changing every step; with a margin of 0.2 mm, 4 contacts that stay, and the
+    specimen at rest). A margin of 0 lets the contacts flicker.
+    """
+    return float(material.thickness)
 
 
 def set_specimen_rigidity(model, particles: np.ndarray, material: Material, *,
@@ -438,11 +457,13 @@ def count_nodes(radius: np.ndarray, *, smoothing_deg: float = NODE_SMOOTHING_DEG
 
     Parameters
     ----------
-    radius : (bins,) float, r(θ) over the full circle [m]
+    radius : (bins,) float, r(θ) over the full circle [m] (or any profile in units of
+        ``floor``, e.g. :func:`hem_relative_profile`'s)
     smoothing_deg : float, σ of the circular Gaussian smoothing [deg]
     prominence : float, fraction of (max r − min r) a maximum must rise above both
         neighbouring minima
-    floor : float, smallest prominence [m] (an almost round shadow has no nodes)
+    floor : float, smallest prominence [m, the profile's unit] (an almost round shadow has
+        no nodes)
 
     Returns
     -------
@@ -549,6 +570,25 @@ class DrapeResult:
         return float(np.std(n, ddof=1)) if len(n) > 1 else 0.0
 
 
+def hem_relative_profile(radius: np.ndarray, flat_radius: np.ndarray,
+                         disc_radius: float) -> tuple[np.ndarray, float]:
+    """How far out the shadow reaches at each angle as a fraction of the flat specimen's
+    overhang there, (r(θ) − d/2) / (r₀(θ) − d/2) [-], and the raster's pixel in those units.
+
+    The nodes are counted on this profile rather than on r(θ): a specimen cut from straight
+    threads has a staircase hem whose flat outline r₀(θ) already has corners and flats (its
+    range is 36 / 18 / 9 mm at 15 / 30 / 60 cells across), which a stiff specimen that hangs
+    little keeps and the node count would take for folds (a silk with B = 0.6 gf·cm²/cm at
+    2 cm: 13 "nodes" on r(θ), 4 on this profile). The hem's particles hang roughly at their
+    own angle, so dividing by the flat overhang cancels the staircase; on a round specimen
+    it only rescales r(θ).
+    """
+    overhang = np.asarray(flat_radius, dtype=float) - disc_radius
+    if not (overhang > 0.0).all():
+        raise PhysicsInputError("the flat specimen does not reach beyond the disc everywhere")
+    return (np.asarray(radius, dtype=float) - disc_radius) / overhang, PIXEL / overhang.mean()
+
+
 def measure_specimen(scene: DrapeScene, specimen: DrapeSpecimen,
                      positions: np.ndarray) -> DrapeRun:
     """DC, nodes and shadow of one specimen at ``positions`` (the whole model's, (n, 3) [m])."""
@@ -568,7 +608,9 @@ def measure_specimen(scene: DrapeScene, specimen: DrapeSpecimen,
     a_disc = math.pi * 0.25 * scene.disc_diameter ** 2
     dc = (a_shadow - a_disc) / (a_spec - a_disc)
     profile = shadow_radius_profile(shadow, half)
-    count, angles = count_nodes(profile)
+    relative, pixel = hem_relative_profile(profile, shadow_radius_profile(flat, half),
+                                           0.5 * scene.disc_diameter)
+    count, angles = count_nodes(relative, floor=pixel)
     return DrapeRun(seed=specimen.seed, drape_coefficient=float(dc), nodes=count,
                     node_angles=angles, shadow_area=float(a_shadow),
                     specimen_area=float(a_spec), disc_area=a_disc, radius_profile=profile,
@@ -717,6 +759,6 @@ def run_similar_drape(material: Material, scale: float, *, spacing: float,
                         specimen_diameter=specimen_diameter * s,
                         disc_diameter=disc_diameter * s, seeds=seeds,
                         perturbation=PERTURBATION_AMPLITUDE * s,
-                        contact_margin=DEFAULT_MARGIN * s)
+                        contact_margin=disc_contact_margin(material) * s)
     return settle_drape(scene, dt=dt * math.sqrt(s), settle_speed=settle_speed * math.sqrt(s),
                         **settle_options)

@@ -39,13 +39,16 @@ from physics.lab.drape import (
     DISC_DIAMETER,
     SETTLE_SPEED,
     count_nodes,
+    cut_grid,
     disc_grid,
+    hem_relative_profile,
     measure_specimen,
     rasterize_triangles,
     run_drape,
     run_drape_set,
     run_similar_drape,
     settle_drape,
+    shadow_radius_profile,
     similar_material,
 )
 from physics.lab.settle import settle
@@ -88,6 +91,31 @@ def test_node_count_of_a_wavy_profile(n):
     assert count == n
     assert np.cos(n * (angles - 0.3)) == pytest.approx(1.0, abs=0.02)
     assert count_nodes(np.full(360, 0.12))[0] == 0
+
+
+def test_staircase_hem_is_no_node():
+    # The flat outline of a specimen cut from a 15-cell grid, and a shadow that reaches out
+    # (0.8 ± 0.05) of its overhang with four waves: four nodes, where r(θ) itself has the
+    # staircase's corners too.
+    cells, radius, inner = 15, 0.15, 0.09
+    grid, mask = cut_grid(radius, cells)
+    t = np.linspace(-radius, radius, cells + 1)
+    mid = 0.5 * (t[1:] + t[:-1])
+    kept = np.hypot(*np.meshgrid(mid, mid)) <= radius
+    r, c = np.nonzero(kept)
+    quads = np.stack([grid[r, c], grid[r, c + 1], grid[r + 1, c + 1], grid[r + 1, c]], axis=1)
+    tris = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
+    assert mask[r, c].all() and mask[r + 1, c + 1].all()
+    flat = shadow_radius_profile(rasterize_triangles(tris, radius + 0.002), radius + 0.002)
+    theta = (np.arange(360) + 0.5) * 2 * math.pi / 360
+    draped = inner + (flat - inner) * (0.8 + 0.05 * np.cos(4 * (theta - 0.3)))
+    relative, pixel = hem_relative_profile(draped, flat, inner)
+    count, angles = count_nodes(relative, floor=pixel)
+    assert count == 4
+    assert np.cos(4 * (angles - 0.3)) == pytest.approx(1.0, abs=0.02)
+    assert count_nodes(draped)[0] != 4  # the corners the relative profile removes
+    with pytest.raises(PhysicsInputError):
+        hem_relative_profile(draped, flat, 0.2)
 
 
 def silk_with_b(b: float) -> Material:

@@ -17,9 +17,10 @@ What is asserted, and why these tolerances:
   in a commercial simulator (CLO 3D 7.1, fed with CLO Fabric Kit measurements) and reports
   real-vs-virtual differences of up to 24.8 points for one fabric (s11: 0.841 vs 0.593;
   grade means 2.5–13.9 points). The simulator should do no worse than that. Grade A, the
-  lightest and softest (bending length 2.37 cm), does (+29 points): on a specimen cut from
-  straight threads the model drapes it too stiffly, and its check is an expected failure
-  (strict: it fails the suite once the model gets there) until issue 8 finds why.
+  lightest and softest (bending length 2.37 cm), does (+32 points) with the silk preset's G:
+  its check is an expected failure (strict: it fails the suite once the model gets there)
+  until issue 8 settles which G a drape should see (with G × 0.05 the same grade gives
+  43.5 % at 1 cm, README).
 
 The specimens are cut from straight threads (:func:`physics.lab.drape.cut_grid`) at 1 cm (30
 cells across): the DC of these silks moves by under 4 points between 1 and 0.5 cm (README).
@@ -80,7 +81,7 @@ def test_drape_coefficient_against_kim_lee_2024(grades):
 
 @pytest.mark.parametrize("grade", [
     pytest.param("A", marks=pytest.mark.xfail(
-        strict=True, reason="grade A drapes 29 points too stiffly on straight threads")),
+        strict=True, reason="grade A drapes 32 points too stiffly with the preset's G")),
     "B", "C", "D"])
 def test_grade_within_the_commercial_simulators_largest_difference(grades, grade):
     measured = KIM_LEE_2024[grade][1]
