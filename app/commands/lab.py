@@ -428,10 +428,8 @@ def _write_top_view(path: Path, result, name: str) -> None:
         cv2.circle(img, px(0, 0), int(round(0.5 * scene.disc_diameter * scale)),
                    (60, 60, 60), 2, cv2.LINE_AA)
         x = run.positions - spec.center
-        local = {int(g): i for i, g in enumerate(spec.particles)}
-        for tri in spec.triangles:
-            pts = np.array([px(x[local[int(t)], 0], x[local[int(t)], 2]) for t in tri],
-                           np.int32)
+        for tri in spec.local_triangles:
+            pts = np.array([px(x[t, 0], x[t, 2]) for t in tri], np.int32)
             cv2.polylines(img, [pts], True, (150, 110, 80), 1, cv2.LINE_AA)
         bins = len(run.radius_profile)
         for a in run.node_angles:  # at the node's own shadow radius

@@ -218,13 +218,20 @@ class DrapeSpecimen:
     particles : (n,) int, its particle indices (grid order)
     rest : (n, 2) float, flat rest coordinates about the centre [m]
     triangles : (t, 3) int, its triangles (global particle indices)
+    local_triangles : (t, 3) int, the same as indices into ``particles`` (and ``rest``)
+    flat_area : float, A_specimen, the rasterised flat specimen's area [m²]
+    flat_profile : (NODE_BINS,) float, the flat specimen's outer radius r₀(θ) [m]
     """
 
     seed: int
     center: np.ndarray
     particles: np.ndarray
     rest: np.ndarray
-    triangles: np.ndarray
+    triangles: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 3), int))
+    local_triangles: np.ndarray = dataclasses.field(
+        default_factory=lambda: np.zeros((0, 3), int))
+    flat_area: float = 0.0
+    flat_profile: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(NODE_BINS))
 
 
 @dataclass
@@ -300,7 +307,7 @@ def build_drape(material: Material, *, spacing: float,
         rest = crossings[layout >= 0]
         builder.pin(ids[np.linalg.norm(rest, axis=1) < inner])
         specimens.append(DrapeSpecimen(seed=int(seed), center=center, particles=ids,
-                                       rest=rest, triangles=np.zeros((0, 3), int)))
+                                       rest=rest))
         centers.append(center)
     model = builder.finalize()
     if rigidities is not None:
@@ -310,9 +317,14 @@ def build_drape(material: Material, *, spacing: float,
     if mesh == "coons":
         release_flat_crossings(model)
     tris = model.triangles_np
-    for s in specimens:
+    half = _raster_half_width(big)
+    for s in specimens:  # a grid's particles are numbered consecutively
         lo, hi = s.particles[0], s.particles[-1]
         s.triangles = tris[(tris[:, 0] >= lo) & (tris[:, 0] <= hi)]
+        s.local_triangles = s.triangles - lo
+        flat = rasterize_triangles(s.rest[s.local_triangles], half)
+        s.flat_area = float(flat.sum()) * PIXEL * PIXEL
+        s.flat_profile = shadow_radius_profile(flat, half)
     colliders = make_colliders(model, [{"kind": "self"}]) if self_contact else []
     colliders.append(DiscCollider(model, np.array(centers), inner, height=DISC_THICKNESS,
                                   thickness=material.thickness,
@@ -589,26 +601,28 @@ def hem_relative_profile(radius: np.ndarray, flat_radius: np.ndarray,
     return (np.asarray(radius, dtype=float) - disc_radius) / overhang, PIXEL / overhang.mean()
 
 
+def _raster_half_width(specimen_diameter: float) -> float:
+    """Half the side of the square a specimen's shadow is rasterised in [m]."""
+    return 0.5 * specimen_diameter + 4 * PIXEL
+
+
 def measure_specimen(scene: DrapeScene, specimen: DrapeSpecimen,
                      positions: np.ndarray) -> DrapeRun:
     """DC, nodes and shadow of one specimen at ``positions`` (the whole model's, (n, 3) [m])."""
-    half = 0.5 * scene.specimen_diameter + 4 * PIXEL
-    local = {int(g): k for k, g in enumerate(specimen.particles)}
-    tri_local = np.vectorize(local.__getitem__)(specimen.triangles)
+    half = _raster_half_width(scene.specimen_diameter)
     x = positions[specimen.particles]
     floor_xy = np.stack([x[:, 0] - specimen.center[0], x[:, 2] - specimen.center[2]], axis=1)
-    shadow = rasterize_triangles(floor_xy[tri_local], half)
-    flat = rasterize_triangles(specimen.rest[tri_local], half)
+    shadow = rasterize_triangles(floor_xy[specimen.local_triangles], half)
     size = shadow.shape[0]
     c = -half + (np.arange(size) + 0.5) * PIXEL
     disc = np.hypot(*np.meshgrid(c, c)) <= 0.5 * scene.disc_diameter
     shadow |= disc
     area = PIXEL * PIXEL
-    a_shadow, a_spec = shadow.sum() * area, flat.sum() * area
+    a_shadow, a_spec = shadow.sum() * area, specimen.flat_area
     a_disc = math.pi * 0.25 * scene.disc_diameter ** 2
     dc = (a_shadow - a_disc) / (a_spec - a_disc)
     profile = shadow_radius_profile(shadow, half)
-    relative, pixel = hem_relative_profile(profile, shadow_radius_profile(flat, half),
+    relative, pixel = hem_relative_profile(profile, specimen.flat_profile,
                                            0.5 * scene.disc_diameter)
     count, angles = count_nodes(relative, floor=pixel)
     return DrapeRun(seed=specimen.seed, drape_coefficient=float(dc), nodes=count,
