@@ -25,7 +25,7 @@ class ExternalForces:
         self.gravity = ti.Vector.field(3, float, ())
         # Vertex normals as a gather (fixed summation order on any number of threads): each
         # triangle writes its normal once per corner, each particle sums its corners.
-        self.corner_pos = ti.field(ti.i32, (m, 3))
+        self.corner_entry = ti.field(ti.i32, 3 * m)  # corner entries grouped by particle
         self.corner_normal = ti.Vector.field(3, float, 3 * m)
         self.corner_target = ti.field(ti.i32, 3 * m)
         self.corner_ptr = ti.field(ti.i32, 3 * m + 1)
@@ -37,7 +37,7 @@ class ExternalForces:
         """Copy the corner gather lists into their fields (once, at the first use: a
         from_numpy in __init__ would close the fields' SNode tree early)."""
         plan, self._corners = self._corners, None
-        self.corner_targets = load_gather_plan(plan, self.corner_pos, self.corner_target,
+        self.corner_targets = load_gather_plan(plan, self.corner_entry, self.corner_target,
                                                self.corner_ptr)
 
     @ti.kernel
@@ -48,10 +48,10 @@ class ExternalForces:
             tri = self.model.triangles[t]
             nrm = (x[tri[1]] - x[tri[0]]).cross(x[tri[2]] - x[tri[0]])
             for p in ti.static(range(3)):
-                self.corner_normal[self.corner_pos[t, p]] = nrm
+                self.corner_normal[3 * t + p] = nrm
         for c in range(corner_targets):
-            gather_target(c, self.corner_target, self.corner_ptr, self.corner_normal,
-                          self.normals)
+            gather_target(c, self.corner_target, self.corner_ptr, self.corner_entry,
+                          self.corner_normal, self.normals)
         for i in self.normals:
             nn = self.normals[i].norm()
             if nn > 0:

@@ -39,8 +39,8 @@ class InteractionSet:
         n = max(self.count, 1)
         # All fields at once, before the first from_numpy (one Taichi SNode tree).
         self.idx = ti.field(ti.i32, shape=(n, q))
-        self.block_pos = ti.field(ti.i32, shape=(n, q, q))  # buffer position of block (p, r)
-        self.force_pos = ti.field(ti.i32, shape=(n, q))  # buffer position of force p
+        self.block_entry = ti.field(ti.i32, n * q * q)  # block entries grouped by slot
+        self.force_entry = ti.field(ti.i32, n * q)  # force entries grouped by particle
         self.block_buf = ti.Matrix.field(3, 3, float, n * q * q)
         self.force_buf = ti.Vector.field(3, float, n * q)
         self.block_target = ti.field(ti.i32, n * q * q)  # block slots, ascending
@@ -51,7 +51,7 @@ class InteractionSet:
         self.force_targets = 0
         if self.count:
             self.idx.from_numpy(indices)
-            self.force_targets = load_gather_plan(gather_plan(indices), self.force_pos,
+            self.force_targets = load_gather_plan(gather_plan(indices), self.force_entry,
                                                   self.force_target, self.force_ptr)
 
     def per_interaction(self, **values) -> None:
@@ -73,7 +73,7 @@ class InteractionSet:
         """
         if self.count:
             plan = gather_plan(np.asarray(slots).reshape(self.count, -1))
-            self.block_targets = load_gather_plan(plan, self.block_pos, self.block_target,
+            self.block_targets = load_gather_plan(plan, self.block_entry, self.block_target,
                                                   self.block_ptr)
 
     @ti.kernel
@@ -81,9 +81,9 @@ class InteractionSet:
                     force_targets: ti.i32):
         for k in range(self.count):
             F, jx, jv = self.evaluate(k, x, v, False)
-            write_forces(k, self.arity, self.force_pos, F, self.force_buf)
+            write_forces(k, self.arity, F, self.force_buf)
         for t in range(force_targets):
-            gather_target(t, self.force_target, self.force_ptr, self.force_buf, f)
+            gather_target(t, self.force_target, self.force_ptr, self.force_entry, self.force_buf, f)
 
     @ti.kernel
     def _assemble(self, x: ti.template(), v: ti.template(), blocks: ti.template(),
@@ -91,12 +91,14 @@ class InteractionSet:
                   psd: ti.template(), block_targets: ti.i32, force_targets: ti.i32):
         for k in range(self.count):
             F, jx, jv = self.evaluate(k, x, v, psd)
-            write_interaction(k, self.arity, self.idx, self.block_pos, self.force_pos, F, jx,
-                              jv, v, self.block_buf, self.force_buf, a_v, a_x, b_f, b_x)
+            write_interaction(k, self.arity, self.idx, F, jx, jv, v, self.block_buf,
+                              self.force_buf, a_v, a_x, b_f, b_x)
         for t in range(block_targets):
-            gather_target(t, self.block_target, self.block_ptr, self.block_buf, blocks)
+            gather_target(t, self.block_target, self.block_ptr, self.block_entry, self.block_buf,
+                          blocks)
         for t in range(force_targets):
-            gather_target(t, self.force_target, self.force_ptr, self.force_buf, rhs)
+            gather_target(t, self.force_target, self.force_ptr, self.force_entry, self.force_buf,
+                          rhs)
 
     def accumulate_forces(self, x, v, f) -> None:
         """f += forces of every interaction (elastic + damping) [N]."""

@@ -29,7 +29,8 @@ from scipy.sparse.csgraph import reverse_cuthill_mckee
 from threadpoolctl import ThreadpoolController
 
 from physics.linalg.backend import on_cpu
-from physics.linalg.filter import filter_matrix
+from physics.linalg.filter import apply_filter, filter_matrix
+from physics.state import FREE
 
 DOF = 6  # coarse unknowns per patch: three translations, three rotations
 REGULARISATION = 1e-10  # relative to A_c's largest diagonal entry, keeps A_c⁻¹ defined
@@ -216,18 +217,20 @@ class CoarseSpace:
             self.fine_col.from_numpy(col[fine].astype(np.int32))
 
     @ti.func
-    def basis(self, i, x, kind, normal):
-        """P_i = S_i T_i (3×6): translations and patch-radius-scaled rotations."""
+    def offset(self, i, x):
+        """d_i = (x_i − x̄_I)/ρ_I, particle i's place in its patch I (dimensionless); the
+        patch's basis is P_i = S_i T_i, T_i = [I | −[d_i]×] (θ × d = −[d]× θ), whose
+        structure restriction, prolongation and assembly below spell out (a fraction of the
+        multiply-adds of the 3×6 matrix products)."""
         a = self.patch[i]
-        d = (x[i] - self.centre[a]) / self.radius[a]
-        t = ti.Matrix.zero(float, 3, DOF)
-        for k in ti.static(range(3)):
-            t[k, k] = 1.0
-        # θ × d = −[d]× θ
-        t[0, 4], t[0, 5] = d[2], -d[1]
-        t[1, 3], t[1, 5] = -d[2], d[0]
-        t[2, 3], t[2, 4] = d[1], -d[0]
-        return filter_matrix(kind[i], normal[i]) @ t
+        return (x[i] - self.centre[a]) / self.radius[a]
+
+    @ti.func
+    def restricted(self, i, x, kind, normal, r):
+        """P_iᵀ r = T_iᵀ S_i r = (S_i r, d_i × S_i r), a 6-vector."""
+        s = apply_filter(kind[i], normal[i], r)
+        w = self.offset(i, x).cross(s)
+        return ti.Vector([s[0], s[1], s[2], w[0], w[1], w[2]])
 
     @ti.kernel
     def _centres(self, x: ti.template()):
@@ -250,9 +253,28 @@ class CoarseSpace:
             acc = ti.Matrix.zero(float, DOF, DOF)
             for k in range(self.fine_ptr[b], self.fine_ptr[b + 1]):
                 i, j = self.fine_row[k], self.fine_col[k]
-                pi = self.basis(i, x, kind, normal)
-                pj = self.basis(j, x, kind, normal)
-                acc += pi.transpose() @ A.blocks[self.fine_slot[k]] @ pj
+                # P_iᵀ A_ij P_j = T_iᵀ B T_j with B = S_i A_ij S_j, from the blocks of
+                # T = [I | −[d]×]: the top rows are B T_j = [B | −B[d_j]×] (row r of
+                # −B[d]× is d × row r of B), the bottom rows [d_i]× B T_j (column c is
+                # d_i × column c of the top).
+                blk = A.blocks[self.fine_slot[k]]
+                if kind[i] != FREE:
+                    blk = filter_matrix(kind[i], normal[i]) @ blk
+                if kind[j] != FREE:
+                    blk = blk @ filter_matrix(kind[j], normal[j])
+                dj = self.offset(j, x)
+                di = self.offset(i, x)
+                top = ti.Matrix.zero(float, 3, DOF)
+                for r in ti.static(range(3)):
+                    rot = dj.cross(ti.Vector([blk[r, 0], blk[r, 1], blk[r, 2]]))
+                    for c in ti.static(range(3)):
+                        top[r, c] = blk[r, c]
+                        top[r, 3 + c] = rot[c]
+                for c in ti.static(range(DOF)):
+                    low = di.cross(ti.Vector([top[0, c], top[1, c], top[2, c]]))
+                    for r in ti.static(range(3)):
+                        acc[r, c] += top[r, c]
+                        acc[3 + r, c] += low[r]
             self.blocks[b] = acc
 
     def build(self, A, x, kind, normal) -> None:
@@ -359,7 +381,7 @@ class CoarseSpace:
             acc = ti.Vector.zero(float, DOF)
             for k in range(self.member_ptr[a], self.member_ptr[a + 1]):
                 i = self.members[k]
-                acc += self.basis(i, x, kind, normal).transpose() @ r[i]
+                acc += self.restricted(i, x, kind, normal, r[i])
             for d in ti.static(range(DOF)):
                 self.rc[DOF * a + d] = acc[d]
         if ti.static(self.factored):
@@ -391,8 +413,8 @@ class CoarseSpace:
         out = ti.Vector.zero(float, 3)
         a = self.patch[i]
         if a >= 0:
-            e = ti.Vector.zero(float, DOF)
-            for d in ti.static(range(DOF)):
-                e[d] = self.ec[DOF * a + d]
-            out = self.basis(i, x, kind, normal) @ e
+            # S_i T_i e = S_i (e_t + e_θ × d_i)
+            et = ti.Vector([self.ec[DOF * a], self.ec[DOF * a + 1], self.ec[DOF * a + 2]])
+            er = ti.Vector([self.ec[DOF * a + 3], self.ec[DOF * a + 4], self.ec[DOF * a + 5]])
+            out = apply_filter(kind[i], normal[i], et + er.cross(self.offset(i, x)))
         return out

@@ -114,11 +114,11 @@ def _reference(scene) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def test_gather_plan_orders_entries_by_target_then_entry():
-    pos, target, ptr = gather_plan(np.array([2, 0, 2, 1, 0, 2]))
+    entry, target, ptr = gather_plan(np.array([2, 0, 2, 1, 0, 2]))
     assert target.tolist() == [0, 1, 2]
     assert ptr.tolist() == [0, 2, 3, 6]
-    # Target 0 owns entries 1, 4 (positions 0, 1); 1 owns entry 3; 2 owns 0, 2, 5 in order.
-    assert pos.tolist() == [3, 0, 4, 2, 1, 5]
+    # Target 0 sums entries 1, 4; target 1 entry 3; target 2 entries 0, 2, 5, in that order.
+    assert entry.tolist() == [1, 4, 3, 0, 2, 5]
 
 
 def test_gathered_system_matches_numpy_reference():

@@ -165,3 +165,50 @@ def test_coarse_solve_by_factor_is_the_solve_by_inverse():
     scale = np.abs(out[False]).max()
     assert np.abs(out[True] - out[False]).max() <= 1e-9 * scale
     assert np.abs(out[True] - lines).max() > 1e-3 * scale
+
+
+def _skew(d: np.ndarray) -> np.ndarray:
+    """[d]×, the matrix of d × ·."""
+    return np.array([[0.0, -d[2], d[1]], [d[2], 0.0, -d[0]], [-d[1], d[0], 0.0]])
+
+
+def test_coarse_level_is_the_galerkin_product_of_rigid_patch_motions():
+    """The coarse level's matrix is Pᵀ S A S P and its correction P A_c⁻¹ Pᵀ r, with P the
+    filtered rigid motions of the patches, P_i = S_i [I | −[d_i]×], d_i the particle's offset
+    from its patch centroid over the patch radius, built here in numpy from that definition
+    (the kernels spell the products out block by block). 12×12 particles in 4×4 patches,
+    pinned and contact-filtered particles among them."""
+    from physics.linalg.coarse import DOF, CoarseSpace
+
+    model, state = _draped(12, 0.4, seed=5)
+    pattern = (model.system.row_ptr.to_numpy(), model.system.col.to_numpy())
+    _solver(model, "block-jacobi").assemble(state, Control(), H)
+    pcg = _solver(model, "two-level").pcg
+    coarse = pcg.coarse = CoarseSpace(model.particle_count, model.grids, *pattern, size=4)
+    r = np.random.default_rng(6).standard_normal((model.particle_count, 3))
+    two = pcg.apply_preconditioner(model.system, r, state.cons_kind, state.cons_normal,
+                                   positions=state.x)
+    lines = _solver(model, "lines").pcg.apply_preconditioner(
+        model.system, r, state.cons_kind, state.cons_normal)
+    x = state.x.to_numpy()
+    kind, normal = state.cons_kind.to_numpy(), state.cons_normal.to_numpy()
+    s = _filter(kind, normal)
+    patch = coarse.patch.to_numpy()
+    assert (patch >= 0).all() and coarse.patch_count == 9
+    p = np.zeros((3 * model.particle_count, coarse.m))
+    for i, a in enumerate(patch):
+        members = patch == a
+        centre = x[members].mean(axis=0)
+        radius = np.sqrt(np.mean(np.sum((x[members] - centre) ** 2, axis=1)))
+        t = np.hstack([np.eye(3), -_skew((x[i] - centre) / radius)])
+        p[3 * i:3 * i + 3, DOF * a:DOF * a + DOF] = s[i] @ t
+    a_c = p.T @ model.system.to_dense() @ p
+    blocks = coarse.blocks.to_numpy()
+    got = np.zeros((coarse.patch_count, DOF, coarse.patch_count, DOF))
+    got[coarse.block_rows, :, coarse.block_cols, :] = blocks
+    got = got.reshape(coarse.m, coarse.m)
+    assert np.abs(got - a_c).max() <= 1e-10 * np.abs(a_c).max()
+    a_c = 0.5 * (a_c + a_c.T) + 1e-10 * np.diag(a_c).max() * np.eye(coarse.m)
+    correction = (p @ np.linalg.solve(a_c, p.T @ r.ravel())).reshape(-1, 3)
+    assert np.abs(correction).max() > 1e-3 * np.abs(lines).max()
+    assert np.abs(two - lines - correction).max() <= 1e-8 * np.abs(correction).max()
