@@ -171,22 +171,36 @@ class ImplicitEuler(Integrator):
         return _merged([self._controlled(state, control, 0.5 * dt, halvings - 1)
                         for _ in range(2)], dt)
 
-    def _kept(self, state) -> tuple:
-        """(state field, copy) pairs of what a step changes before the colliders respond,
-        besides x (which _before keeps in x_prev)."""
-        return ((state.v, self._v0), (state.dv, self._dv0), (state.cons_kind, self._kind0),
-                (state.cons_normal, self._normal0))
-
     def _keep(self, state) -> None:
-        for field, copy in self._kept(state):
-            copy.copy_from(field)
+        """Keep what a step changes before the colliders respond, besides x (which _before
+        keeps in x_prev): v, Δv and the contact flags and normals."""
+        self._copy(state.v, state.dv, state.cons_kind, state.cons_normal, state.x, state.x,
+                   True)
 
     def _undo(self, state) -> None:
         """Back to the start of the rejected step (the colliders have not responded yet: their
         contact flags are still those of the step before, and x is where they left it)."""
-        state.x.copy_from(state.x_prev)
-        for field, copy in self._kept(state):
-            field.copy_from(copy)
+        self._copy(state.v, state.dv, state.cons_kind, state.cons_normal, state.x,
+                   state.x_prev, False)
+
+    @ti.kernel
+    def _copy(self, v: ti.template(), dv: ti.template(), kind: ti.template(),
+              normal: ti.template(), x: ti.template(), x_prev: ti.template(),
+              keep: ti.template()):
+        """keep: the copies ← the state; else the state ← the copies and x ← x_prev (one
+        launch where five field copies were five)."""
+        for i in v:
+            if ti.static(keep):
+                self._v0[i] = v[i]
+                self._dv0[i] = dv[i]
+                self._kind0[i] = kind[i]
+                self._normal0[i] = normal[i]
+            else:
+                v[i] = self._v0[i]
+                dv[i] = self._dv0[i]
+                kind[i] = self._kind0[i]
+                normal[i] = self._normal0[i]
+                x[i] = x_prev[i]
 
     def _step(self, state, control, dt: float, *, check: bool) -> StepReport | None:
         """One linearised step; None (nothing responded yet) when ``check`` finds a thread's

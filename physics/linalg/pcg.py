@@ -114,6 +114,9 @@ class PCGSolver:
                   fused: ti.template(), term: ti.template()):
         for k in ti.static(range(SCALAR_COUNT)):
             self.scalars[k] = 0.0
+        # The reductions run serially, in particle order: a parallel float sum's order (and
+        # its last bits) depends on thread timing, and with it the tolerance and the solve.
+        ti.loop_config(serialize=True)
         for i in range(self.n):
             ax = A.row_product(i, x)
             if ti.static(fused):
@@ -135,6 +138,7 @@ class PCGSolver:
             self.lines.sweep(self.r, kind, normal, self.lines.line_count)
             if ti.static(self.use_coarse):
                 self.coarse.restrict_and_solve(self.r, pos, kind, normal, 1)
+            ti.loop_config(serialize=True)
             for i in range(self.n):
                 s = self.lines.gathered(i, kind[i], normal[i])
                 if ti.static(self.use_coarse):
