@@ -30,6 +30,12 @@ class InteractionSet:
     """
 
     arity = 2
+    #: Subclasses whose solver-form Jacobians are rank one, ∂F/∂x = −w_x g gᵀ and
+    #: ∂F/∂v = −w_v g gᵀ with one 3q-vector g, set this and provide
+    #: ``evaluate_rank_one(k, x, v)`` → (F, g as (q, 3), w_x, w_v): the psd assembly then
+    #: writes g and one weight per interaction and the gather forms each block w g_p g_rᵀ,
+    #: where the general path writes q² blocks (the shear: 10 numbers a crossing against 81).
+    rank_one = False
 
     def __init__(self, indices: np.ndarray):
         indices = np.asarray(indices, dtype=np.int32).reshape(-1, self.arity)
@@ -41,7 +47,9 @@ class InteractionSet:
         self.idx = ti.field(ti.i32, shape=(n, q))
         self.block_entry = ti.field(ti.i32, n * q * q)  # block entries grouped by slot
         self.force_entry = ti.field(ti.i32, n * q)  # force entries grouped by particle
-        self.block_buf = ti.Matrix.field(3, 3, float, n * q * q)
+        self.block_buf = ti.Matrix.field(3, 3, float, n * q * q)  # rank-one sets: exact form
+        self.rank_g = ti.Vector.field(3, float, n * q if self.rank_one else 1)
+        self.rank_w = ti.field(float, n if self.rank_one else 1)
         self.force_buf = ti.Vector.field(3, float, n * q)
         self.block_target = ti.field(ti.i32, n * q * q)  # block slots, ascending
         self.block_ptr = ti.field(ti.i32, n * q * q + 1)
@@ -89,16 +97,55 @@ class InteractionSet:
     def _assemble(self, x: ti.template(), v: ti.template(), blocks: ti.template(),
                   rhs: ti.template(), a_v: float, a_x: float, b_f: float, b_x: float,
                   psd: ti.template(), block_targets: ti.i32, force_targets: ti.i32):
-        for k in range(self.count):
-            F, jx, jv = self.evaluate(k, x, v, psd)
-            write_interaction(k, self.arity, self.idx, F, jx, jv, v, self.block_buf,
-                              self.force_buf, a_v, a_x, b_f, b_x)
-        for t in range(block_targets):
-            gather_target(t, self.block_target, self.block_ptr, self.block_entry, self.block_buf,
-                          blocks)
+        if ti.static(self.rank_one and psd):
+            self._write_rank_one(x, v, a_v, a_x, b_f, b_x)
+            for t in range(block_targets):
+                self._gather_rank_one(t, blocks)
+        else:
+            for k in range(self.count):
+                F, jx, jv = self.evaluate(k, x, v, psd)
+                write_interaction(k, self.arity, self.idx, F, jx, jv, v, self.block_buf,
+                                  self.force_buf, a_v, a_x, b_f, b_x)
+            for t in range(block_targets):
+                gather_target(t, self.block_target, self.block_ptr, self.block_entry,
+                              self.block_buf, blocks)
         for t in range(force_targets):
             gather_target(t, self.force_target, self.force_ptr, self.force_entry, self.force_buf,
                           rhs)
+
+    @ti.func
+    def _write_rank_one(self, x: ti.template(), v: ti.template(), a_v: float, a_x: float,
+                        b_f: float, b_x: float):
+        """Phase 1 of a rank-one set: g and the block weight −(a_v w_v + a_x w_x) of every
+        interaction, and its forces b_f F_p + b_x (∂F_p/∂x) v = b_f F_p − b_x w_x g_p (g·v)."""
+        q = ti.static(self.arity)
+        for k in range(self.count):
+            F, g, w_x, w_v = self.evaluate_rank_one(k, x, v)
+            gv = 0.0
+            for p in ti.static(range(q)):
+                gv += g[p, 0] * v[self.idx[k, p]][0] + g[p, 1] * v[self.idx[k, p]][1] \
+                    + g[p, 2] * v[self.idx[k, p]][2]
+            self.rank_w[k] = -(a_v * w_v + a_x * w_x)
+            for p in ti.static(range(q)):
+                gp = ti.Vector([g[p, 0], g[p, 1], g[p, 2]])
+                self.rank_g[k * q + p] = gp
+                fp = ti.Vector([F[p, 0], F[p, 1], F[p, 2]])
+                self.force_buf[k * q + p] = b_f * fp - b_x * w_x * gv * gp
+
+    @ti.func
+    def _gather_rank_one(self, t, blocks: ti.template()):
+        """Phase 2 of a rank-one set for block slot t: Σ w_k g_p g_rᵀ over its entries
+        (k, p, r), in ascending entry order, onto the slot's current value."""
+        q = ti.static(self.arity)
+        s = self.block_target[t]
+        acc = blocks[s]
+        for e in range(self.block_ptr[t], self.block_ptr[t + 1]):
+            entry = self.block_entry[e]
+            k = entry // (q * q)
+            p = (entry // q) % q
+            r = entry % q
+            acc += self.rank_w[k] * self.rank_g[k * q + p].outer_product(self.rank_g[k * q + r])
+        blocks[s] = acc
 
     def accumulate_forces(self, x, v, f) -> None:
         """f += forces of every interaction (elastic + damping) [N]."""

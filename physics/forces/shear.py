@@ -41,11 +41,30 @@ class ShearForce(InteractionSet):
     """
 
     arity = 3
+    rank_one = True  # solver form: ∂F/∂x = −k ∇φ∇φᵀ, ∂F/∂v = −β_h k ∇φ∇φᵀ
 
     def __init__(self, indices, rest_angle, stiffness, damping_time):
         super().__init__(indices)
         self.per_interaction(rest_angle=rest_angle, stiffness=stiffness)
         self.damping_time = float(damping_time)
+
+    @ti.func
+    def evaluate_rank_one(self, k, x: ti.template(), v: ti.template()):
+        """(F, ∇φ, k, β_h k): forces and the solver-form Jacobians −k ∇φ∇φᵀ (stiffness, the
+        Gauss–Newton part of :meth:`evaluate`'s psd form) and −β_h k ∇φ∇φᵀ (damping)."""
+        o = self.idx[k, 0]
+        a = self.idx[k, 1]
+        b = self.idx[k, 2]
+        phi, dphi, _ddphi, grad, _hess = crossing_angle(x[o], x[a], x[b])
+        stiff = self.stiffness[k]
+        gphi = dphi * grad
+        rate = 0.0
+        for p in ti.static(range(3)):
+            rate += gphi[p, 0] * v[self.idx[k, p]][0] + gphi[p, 1] * v[self.idx[k, p]][1] \
+                + gphi[p, 2] * v[self.idx[k, p]][2]
+        cd = self.damping_time * stiff
+        F = -(stiff * (phi - self.rest_angle[k]) + cd * rate) * gphi
+        return F, gphi, stiff, cd
 
     @ti.func
     def evaluate(self, k, x: ti.template(), v: ti.template(), psd: ti.template()):
