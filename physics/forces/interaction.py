@@ -114,6 +114,16 @@ class InteractionSet:
                           rhs)
 
     @ti.func
+    def velocity_along(self, k, g, v: ti.template()):
+        """Σ_p g_p · v[idx[k, p]]: the rate of a quantity whose gradient over interaction k's
+        particles is g ((q, 3) matrix, row p for particle p)."""
+        rate = 0.0
+        for p in ti.static(range(self.arity)):
+            vp = v[self.idx[k, p]]
+            rate += g[p, 0] * vp[0] + g[p, 1] * vp[1] + g[p, 2] * vp[2]
+        return rate
+
+    @ti.func
     def _write_rank_one(self, x: ti.template(), v: ti.template(), a_v: float, a_x: float,
                         b_f: float, b_x: float):
         """Phase 1 of a rank-one set: g and the block weight −(a_v w_v + a_x w_x) of every
@@ -121,10 +131,7 @@ class InteractionSet:
         q = ti.static(self.arity)
         for k in range(self.count):
             F, g, w_x, w_v = self.evaluate_rank_one(k, x, v)
-            gv = 0.0
-            for p in ti.static(range(q)):
-                gv += g[p, 0] * v[self.idx[k, p]][0] + g[p, 1] * v[self.idx[k, p]][1] \
-                    + g[p, 2] * v[self.idx[k, p]][2]
+            gv = self.velocity_along(k, g, v)
             self.rank_w[k] = -(a_v * w_v + a_x * w_x)
             for p in ti.static(range(q)):
                 gp = ti.Vector([g[p, 0], g[p, 1], g[p, 2]])

@@ -58,10 +58,7 @@ class ShearForce(InteractionSet):
         phi, dphi, _ddphi, grad, _hess = crossing_angle(x[o], x[a], x[b])
         stiff = self.stiffness[k]
         gphi = dphi * grad
-        rate = 0.0
-        for p in ti.static(range(3)):
-            rate += gphi[p, 0] * v[self.idx[k, p]][0] + gphi[p, 1] * v[self.idx[k, p]][1] \
-                + gphi[p, 2] * v[self.idx[k, p]][2]
+        rate = self.velocity_along(k, gphi, v)
         cd = self.damping_time * stiff
         F = -(stiff * (phi - self.rest_angle[k]) + cd * rate) * gphi
         return F, gphi, stiff, cd
@@ -80,10 +77,7 @@ class ShearForce(InteractionSet):
             dde = stiff * dphi * dphi
         F, jx = cosine_energy_terms(de, dde, grad, hess, not psd)
         gphi = dphi * grad
-        rate = 0.0
-        for p in ti.static(range(3)):
-            rate += gphi[p, 0] * v[self.idx[k, p]][0] + gphi[p, 1] * v[self.idx[k, p]][1] \
-                + gphi[p, 2] * v[self.idx[k, p]][2]
+        rate = self.velocity_along(k, gphi, v)
         cd = self.damping_time * stiff
         jv = ti.Matrix.zero(float, 9, 9)
         for p, i in ti.static(ti.ndrange(3, 3)):
