@@ -65,23 +65,21 @@ class ShearForce(InteractionSet):
 
     @ti.func
     def evaluate(self, k, x: ti.template(), v: ti.template(), psd: ti.template()):
-        o = self.idx[k, 0]
-        a = self.idx[k, 1]
-        b = self.idx[k, 2]
-        phi, dphi, ddphi, grad, hess = crossing_angle(x[o], x[a], x[b])
-        stiff = self.stiffness[k]
-        gamma = phi - self.rest_angle[k]
-        de = stiff * gamma * dphi
-        dde = stiff * (dphi * dphi + gamma * ddphi)
-        if ti.static(psd):
-            dde = stiff * dphi * dphi
-        F, jx = cosine_energy_terms(de, dde, grad, hess, not psd)
-        gphi = dphi * grad
-        rate = self.velocity_along(k, gphi, v)
-        cd = self.damping_time * stiff
+        """The rank-one terms of :meth:`evaluate_rank_one` as 9×9 Jacobians; the exact ∂F/∂x
+        (``psd=False``) adds the curvature of φ, −k γ (φ'' ∇c∇cᵀ + φ' ∇²c), γ = φ − φ0."""
+        F, gphi, stiff, cd = self.evaluate_rank_one(k, x, v)
+        jx = ti.Matrix.zero(float, 9, 9)
         jv = ti.Matrix.zero(float, 9, 9)
         for p, i in ti.static(ti.ndrange(3, 3)):
-            F[p, i] -= cd * rate * gphi[p, i]
             for r, j in ti.static(ti.ndrange(3, 3)):
+                jx[3 * p + i, 3 * r + j] = -stiff * gphi[p, i] * gphi[r, j]
                 jv[3 * p + i, 3 * r + j] = -cd * gphi[p, i] * gphi[r, j]
+        if ti.static(not psd):
+            o = self.idx[k, 0]
+            phi, dphi, ddphi, grad, hess = crossing_angle(x[o], x[self.idx[k, 1]],
+                                                          x[self.idx[k, 2]])
+            gamma = phi - self.rest_angle[k]
+            _, curvature = cosine_energy_terms(stiff * gamma * dphi, stiff * gamma * ddphi,
+                                               grad, hess, True)
+            jx += curvature
         return F, jx, jv

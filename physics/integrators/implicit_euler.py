@@ -173,34 +173,33 @@ class ImplicitEuler(Integrator):
 
     def _keep(self, state) -> None:
         """Keep what a step changes before the colliders respond, besides x (which _before
-        keeps in x_prev): v, Δv and the contact flags and normals."""
-        self._copy(state.v, state.dv, state.cons_kind, state.cons_normal, state.x, state.x,
-                   True)
+        keeps in x_prev): v, Δv and the contact flags and normals (one launch)."""
+        self._keep_kernel(state.v, state.dv, state.cons_kind, state.cons_normal)
 
     def _undo(self, state) -> None:
         """Back to the start of the rejected step (the colliders have not responded yet: their
         contact flags are still those of the step before, and x is where they left it)."""
-        self._copy(state.v, state.dv, state.cons_kind, state.cons_normal, state.x,
-                   state.x_prev, False)
+        self._undo_kernel(state.v, state.dv, state.cons_kind, state.cons_normal, state.x,
+                          state.x_prev)
 
     @ti.kernel
-    def _copy(self, v: ti.template(), dv: ti.template(), kind: ti.template(),
-              normal: ti.template(), x: ti.template(), x_prev: ti.template(),
-              keep: ti.template()):
-        """keep: the copies ← the state; else the state ← the copies and x ← x_prev (one
-        launch where five field copies were five)."""
+    def _keep_kernel(self, v: ti.template(), dv: ti.template(), kind: ti.template(),
+                     normal: ti.template()):
         for i in v:
-            if ti.static(keep):
-                self._v0[i] = v[i]
-                self._dv0[i] = dv[i]
-                self._kind0[i] = kind[i]
-                self._normal0[i] = normal[i]
-            else:
-                v[i] = self._v0[i]
-                dv[i] = self._dv0[i]
-                kind[i] = self._kind0[i]
-                normal[i] = self._normal0[i]
-                x[i] = x_prev[i]
+            self._v0[i] = v[i]
+            self._dv0[i] = dv[i]
+            self._kind0[i] = kind[i]
+            self._normal0[i] = normal[i]
+
+    @ti.kernel
+    def _undo_kernel(self, v: ti.template(), dv: ti.template(), kind: ti.template(),
+                     normal: ti.template(), x: ti.template(), x_prev: ti.template()):
+        for i in v:
+            v[i] = self._v0[i]
+            dv[i] = self._dv0[i]
+            kind[i] = self._kind0[i]
+            normal[i] = self._normal0[i]
+            x[i] = x_prev[i]
 
     def _step(self, state, control, dt: float, *, check: bool) -> StepReport | None:
         """One linearised step; None (nothing responded yet) when ``check`` finds a thread's
