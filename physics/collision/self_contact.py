@@ -33,12 +33,17 @@ one table per kind). Three interactions use it:
   by 22 mm, with 1.2 m/s removed, in 75 steps in a row, the leg jittering and never at rest).
   Its next step is left unguarded, so it crosses back, and its count starts again.
 
-Search ranges. Triangles are binned by their centroid at x; ``reach`` is the largest distance
-per axis from a centroid to its triangle's box (the swept box for the guard) in this build.
-The cell ranges above (±1 cell for the repulsion) are cut to the cells that can hold an
-accepted candidate: those overlapping x ± d (particle pairs), x ± (d + reach) (triangles, whose
-box grown by d must hold x) or the swept box ± reach (guard). Cells are visited in the same
-order, so the candidates and every sum are those of the uncut ranges.
+Search ranges. Particle pairs: the ±1 cell range around a particle is cut to the cells that
+overlap x ± d. Point–triangle repulsion: every triangle is listed in the bucket of each cell
+that its box grown by d overlaps (at most MAX_CELL_SPAN cells per axis; larger triangles on
+one list that every particle checks), so a particle reads its own cell's bucket only: a
+triangle within d of it has it inside that grown box. (Binned by centroid with a ±1 cell
+search, 8–27 buckets a particle, the search was 90 % of the repulsion kernel on the drop scene
+at N = 128: 18 of 20 ms.) Crossing guard: triangles are binned by their centroid at x;
+``reach`` is the largest distance per axis from a centroid to its swept box in this build,
+and the cells around the particle's swept box are cut to those overlapping it ± reach.
+Cells are visited in the same order, so the candidates and every sum are those of the uncut
+ranges.
 """
 
 import time
@@ -52,6 +57,11 @@ from physics.collision.geometry import closest_point_triangle
 GUARD_PASSES = 3  # passes of the crossing guard per step
 GUARD_REACH = 2  # cells searched either side of a particle's end position, at most
 SLACK = 1e-9  # added to the reach against rounding at a range's edge [m]
+#: The repulsion lists a triangle in every cell its box grown by d overlaps, when that box
+#: spans at most this many cells per axis (a cloth triangle about a spacing across and
+#: d ≤ ¼ spacing spans one or two in a cell of 1.2 spacing + d); a larger one (a thread
+#: stretched far, in a step that will be rejected) goes on a list every particle checks.
+MAX_CELL_SPAN = 3
 #: Coordinates are clamped to ±CELL_LIMIT [m] (and NaN read as 0) before they are binned: a
 #: particle flung far away (or to NaN) inside a step that the pipeline will reject must not
 #: turn into a cell index that overflows int32, whose wrapped range made the crossing guard
@@ -167,7 +177,9 @@ class SelfContact:
         self.t_key = ti.field(ti.i32, m)
         self.t_start = ti.field(ti.i32, table + 1)
         self.t_fill = ti.field(ti.i32, table)
-        self.t_items = ti.field(ti.i32, m)
+        # Items: by centroid for the guard (m), by every overlapped cell for the repulsion.
+        self.t_items = ti.field(ti.i32, m * MAX_CELL_SPAN ** 3)
+        self.t_large = ti.field(ti.i32, m)  # triangles spanning more cells (the repulsion)
         self.t_lo = ti.Vector.field(3, float, m)  # box of the triangle [m]
         self.t_hi = ti.Vector.field(3, float, m)
         self.reach = ti.Vector.field(3, float, ())  # centroid to box, largest per axis [m]
@@ -227,10 +239,9 @@ class SelfContact:
         self._scatter(self.p_key, self.p_start, self.p_fill, self.p_items, self.n)
 
     @ti.kernel
-    def _build_triangles(self, x: ti.template(), x_prev: ti.template(),
-                         swept: ti.template()):
-        """Triangle boxes (over x, or over x_prev and x when ``swept``), binned by centroid at
-        x; for the guard also the unit normals at both ends of the step."""
+    def _build_triangles(self, x: ti.template(), x_prev: ti.template()):
+        """The guard's triangles: swept boxes (over x_prev and x) binned by centroid at x, and
+        the unit normals at both ends of the step."""
         for b in range(self.table):
             self.t_fill[b] = 0
         self.reach[None] = ti.Vector.zero(float, 3)
@@ -241,17 +252,16 @@ class SelfContact:
             c = x[tri[2]]
             lo = ti.min(ti.min(a, b), c)
             hi = ti.max(ti.max(a, b), c)
-            if ti.static(swept):
-                a0 = x_prev[tri[0]]
-                b0 = x_prev[tri[1]]
-                c0 = x_prev[tri[2]]
-                lo = ti.min(lo, ti.min(ti.min(a0, b0), c0))
-                hi = ti.max(hi, ti.max(ti.max(a0, b0), c0))
-                n0, ok0 = _unit_normal(a0, b0, c0)
-                n1, ok1 = _unit_normal(a, b, c)
-                self.t_n0[t] = n0
-                self.t_n1[t] = n1
-                self.t_ok[t] = ok0 * ok1
+            a0 = x_prev[tri[0]]
+            b0 = x_prev[tri[1]]
+            c0 = x_prev[tri[2]]
+            lo = ti.min(lo, ti.min(ti.min(a0, b0), c0))
+            hi = ti.max(hi, ti.max(ti.max(a0, b0), c0))
+            n0, ok0 = _unit_normal(a0, b0, c0)
+            n1, ok1 = _unit_normal(a, b, c)
+            self.t_n0[t] = n0
+            self.t_n1[t] = n1
+            self.t_ok[t] = ok0 * ok1
             cen = (a + b + c) / 3.0
             self.t_lo[t] = lo
             self.t_hi[t] = hi
@@ -260,6 +270,61 @@ class SelfContact:
             self.t_key[t] = h
             ti.atomic_add(self.t_fill[h], 1)
         self._scatter(self.t_key, self.t_start, self.t_fill, self.t_items, self.tri_count)
+
+    @ti.func
+    def _contact_cells(self, t):
+        """(first cell, cells per axis, small) of the cells triangle t's box grown by the
+        repulsion distance d overlaps; small: it spans at most MAX_CELL_SPAN per axis."""
+        dd = ti.Vector.one(float, 3) * self.min_distance
+        c0 = self._cell(self.t_lo[t] - dd)
+        ext = self._cell(self.t_hi[t] + dd) - c0 + 1
+        return c0, ext, (ext <= MAX_CELL_SPAN).all()
+
+    @ti.kernel
+    def _build_contact_triangles(self, x: ti.template()) -> ti.i32:
+        """The repulsion's triangle lists: each triangle (its box at x) in the bucket of every
+        cell its box grown by d overlaps, so that a particle finds every triangle within d of
+        it in its own cell's bucket (ascending triangle order, duplicates possible where two
+        cells share a bucket); triangles spanning more cells in t_large. Returns their count."""
+        for b in range(self.table):
+            self.t_fill[b] = 0
+        for t in range(self.tri_count):
+            tri = self.model.triangles[t]
+            a = x[tri[0]]
+            b = x[tri[1]]
+            c = x[tri[2]]
+            self.t_lo[t] = ti.min(ti.min(a, b), c)
+            self.t_hi[t] = ti.max(ti.max(a, b), c)
+            c0, ext, small = self._contact_cells(t)
+            if small:  # nested loops: no divisions to find the cells
+                for iz in range(ext[2]):
+                    for iy in range(ext[1]):
+                        for ix in range(ext[0]):
+                            h = _hash(c0 + ti.Vector([ix, iy, iz]), self.mask)
+                            ti.atomic_add(self.t_fill[h], 1)
+        ti.loop_config(serialize=True)
+        for b in range(self.table):
+            if b == 0:
+                self.t_start[0] = 0
+            self.t_start[b + 1] = self.t_start[b] + self.t_fill[b]
+        for b in range(self.table):
+            self.t_fill[b] = self.t_start[b]
+        large = 0
+        ti.loop_config(serialize=True)  # every bucket lists its triangles in index order
+        for t in range(self.tri_count):
+            c0, ext, small = self._contact_cells(t)
+            if small:
+                for iz in range(ext[2]):
+                    for iy in range(ext[1]):
+                        for ix in range(ext[0]):
+                            h = _hash(c0 + ti.Vector([ix, iy, iz]), self.mask)
+                            slot = self.t_fill[h]
+                            self.t_fill[h] = slot + 1
+                            self.t_items[slot] = t
+            else:
+                self.t_large[large] = t
+                large += 1
+        return large
 
     @ti.func
     def _scatter(self, key, start, fill, items, count):
@@ -315,10 +380,32 @@ class SelfContact:
         return found
 
     # -- repulsion: lists, forces, Jacobians -------------------------------------------------
+    @ti.func
+    def _nearer_triangle(self, system, i, x: ti.template(), v: ti.template(), t, best, best_n,
+                         best_vt):
+        """Point–triangle candidate t of particle i: when t is nearer than ``best`` [m] (and
+        not i's own neighbourhood), its distance, unit normal direction and the velocity of
+        its closest point replace (best, best_n, best_vt)."""
+        xi = x[i]
+        dd = ti.Vector.one(float, 3) * self.min_distance
+        if (xi >= self.t_lo[t] - dd).all() and (xi <= self.t_hi[t] + dd).all():
+            tri = self.model.triangles[t]
+            if tri[0] != i and tri[1] != i and tri[2] != i:
+                cp, bary = closest_point_triangle(xi, x[tri[0]], x[tri[1]], x[tri[2]])
+                dist = (xi - cp).norm()
+                if dist < best and dist > 1e-12:
+                    if not self._near_triangle(system, i, tri):
+                        best = dist
+                        best_n = (xi - cp) / dist
+                        best_vt = (bary[0] * v[tri[0]] + bary[1] * v[tri[1]]
+                                   + bary[2] * v[tri[2]])
+        return best, best_n, best_vt
+
     @ti.kernel
     def _repulsion(self, x: ti.template(), v: ti.template(), system: ti.template(),
                    f: ti.template(), a_x: float, a_v: float, b_f: float, b_x: float,
-                   assemble: ti.template(), point_triangle: ti.template()) -> ti.types.vector(
+                   assemble: ti.template(), point_triangle: ti.template(),
+                   large: ti.i32) -> ti.types.vector(
                        3, ti.i32):
         """Neighbour lists and forces. With ``assemble``: system.rhs += b_f F + b_x ∂F/∂x v,
         diagonal += a_x ∂F/∂x + a_v ∂F/∂v (a_x = −h², a_v = −h); else f += F.
@@ -327,7 +414,6 @@ class SelfContact:
         k = self.k
         c = self.c
         dd = ti.Vector([d, d, d])
-        reach = self.reach[None] + dd + SLACK
         one = ti.Vector.one(ti.i32, 3)
         for i in range(self.n):
             xi = x[i]
@@ -371,23 +457,13 @@ class SelfContact:
             best_n = ti.Vector.zero(float, 3)
             best_vt = ti.Vector.zero(float, 3)
             if ti.static(point_triangle):
-                c0, ext, count = self._cell_range(ci - one, ci + one, xi - reach, xi + reach)
-                for kc in range(count):
-                    h = self._bucket(kc, c0, ext)
-                    for e in range(self.t_start[h], self.t_start[h + 1]):
-                        t = self.t_items[e]
-                        if (xi >= self.t_lo[t] - dd).all() and (xi <= self.t_hi[t] + dd).all():
-                            tri = self.model.triangles[t]
-                            if tri[0] != i and tri[1] != i and tri[2] != i:
-                                cp, bary = closest_point_triangle(xi, x[tri[0]], x[tri[1]],
-                                                                  x[tri[2]])
-                                dist = (xi - cp).norm()
-                                if dist < best and dist > 1e-12:
-                                    if not self._near_triangle(system, i, tri):
-                                        best = dist
-                                        best_n = (xi - cp) / dist
-                                        best_vt = (bary[0] * v[tri[0]] + bary[1] * v[tri[1]]
-                                                   + bary[2] * v[tri[2]])
+                h = _hash(ci, self.mask)
+                for e in range(self.t_start[h], self.t_start[h + 1]):
+                    best, best_n, best_vt = self._nearer_triangle(
+                        system, i, x, v, self.t_items[e], best, best_n, best_vt)
+                for e in range(large):
+                    best, best_n, best_vt = self._nearer_triangle(
+                        system, i, x, v, self.t_large[e], best, best_n, best_vt)
             if best < d:
                 u = best_n
                 uu = u.outer_product(u)
@@ -434,10 +510,9 @@ class SelfContact:
     def _lists(self, state, system, f, a_x: float, a_v: float, b_f: float, b_x: float,
                assemble: bool) -> None:
         self._build_particles(state.x)
-        if self.point_triangle:
-            self._build_triangles(state.x, state.x, False)
+        large = self._build_contact_triangles(state.x) if self.point_triangle else 0
         totals = self._repulsion(state.x, state.v, system, f, a_x, a_v, b_f, b_x, assemble,
-                                 self.point_triangle)
+                                 self.point_triangle, large)
         self.pair_count = int(totals[0])
         self.tri_contacts = int(totals[1])
 
@@ -568,7 +643,7 @@ class SelfContact:
         crossings = 0
         self.p_moved.fill(1)  # the first pass tests everything
         for _ in range(GUARD_PASSES):
-            self._build_triangles(state.x, state.x_prev, True)
+            self._build_triangles(state.x, state.x_prev)
             found = self._guard(state.x, state.x_prev, state.v)
             crossings += found
             if found == 0:
