@@ -40,8 +40,13 @@ ON_SPHERE_GAP = 5e-3  # the particle over the sphere's top rests within this of 
 #: which a thread's strain changes by more than this is taken as two half steps (at most
 #: three halvings). At impact the cloth falls 4 cm per step past the rim of its contact
 #: with the sphere; at N = 128 (threads 0.8 cm long) one linearised step saw those threads as
-#: barely stretched and the next found them at 26 % strain, then 210 %.
-MAX_STRAIN_CHANGE = 0.05
+#: barely stretched and the next found them at 26 % strain, then 210 %. 10 % a step (5 % until
+#: 2026-12-24) still catches that; at N = 32 / 64 / 128 it halved 4 / 6 / 10 of the 60 steps
+#: where 5 % halved 11 / 17 / 11, each halving costing three solves, and the cloth stayed on
+#: the sphere with no penetration either way; the largest thread strain of the run, 27 / 25 /
+#: 15 % against 22 / 24 / 23 %, is set by where the folds fall, not by the limit (15 % gave 13
+#: / 17 / 29 %). Side by side at N = 64: 1.67 against 2.41 wall s per simulated s.
+MAX_STRAIN_CHANGE = 0.1
 
 
 def drop_positions(n: int) -> tuple[np.ndarray, np.ndarray]:
