@@ -204,6 +204,7 @@ class SelfContact:
         self.last_stats = CollisionStats()
         self.pair_count = 0  # neighbour-list entries of the last assembly (both ends)
         self.tri_contacts = 0
+        self.large_triangles = 0  # triangles on the list of large ones in the last assembly
         self._assemble_seconds = 0.0
         self.group = ti.field(ti.i32, n)
         self.group.from_numpy(seam_groups(model))
@@ -511,6 +512,7 @@ class SelfContact:
                assemble: bool) -> None:
         self._build_particles(state.x)
         large = self._build_contact_triangles(state.x) if self.point_triangle else 0
+        self.large_triangles = large
         totals = self._repulsion(state.x, state.v, system, f, a_x, a_v, b_f, b_x, assemble,
                                  self.point_triangle, large)
         self.pair_count = int(totals[0])
