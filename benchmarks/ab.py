@@ -44,10 +44,9 @@ def bench_once(tree: Path, scene: str, args: list[str], out: Path) -> dict:
 
 def figure(result: dict, scene: str) -> float:
     key, _ = FIGURES[scene]
-    value = result.get(key, result.get("extra", {}).get(key))
-    if value is None:
+    if key not in result:  # bench --json writes the scene's figures at the top level
         raise SystemExit(f"ab: the {scene} result has no {key!r}")
-    return float(value)
+    return float(result[key])
 
 
 def main(argv: list[str] | None = None) -> int:

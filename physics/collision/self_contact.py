@@ -303,13 +303,7 @@ class SelfContact:
                         for ix in range(ext[0]):
                             h = _hash(c0 + ti.Vector([ix, iy, iz]), self.mask)
                             ti.atomic_add(self.t_fill[h], 1)
-        ti.loop_config(serialize=True)
-        for b in range(self.table):
-            if b == 0:
-                self.t_start[0] = 0
-            self.t_start[b + 1] = self.t_start[b] + self.t_fill[b]
-        for b in range(self.table):
-            self.t_fill[b] = self.t_start[b]
+        self._bucket_starts(self.t_start, self.t_fill)
         large = 0
         ti.loop_config(serialize=True)  # every bucket lists its triangles in index order
         for t in range(self.tri_count):
@@ -328,8 +322,9 @@ class SelfContact:
         return large
 
     @ti.func
-    def _scatter(self, key, start, fill, items, count):
-        """Counting sort of items by bucket: start = exclusive prefix of the counts in fill."""
+    def _bucket_starts(self, start, fill):
+        """start = exclusive prefix of the bucket counts in fill; fill = start (each bucket's
+        next free slot, for the scatter that follows). Two top-level loops, the first serial."""
         ti.loop_config(serialize=True)
         for b in range(self.table):
             if b == 0:
@@ -337,6 +332,11 @@ class SelfContact:
             start[b + 1] = start[b] + fill[b]
         for b in range(self.table):
             fill[b] = start[b]
+
+    @ti.func
+    def _scatter(self, key, start, fill, items, count):
+        """Counting sort of items by bucket: start = exclusive prefix of the counts in fill."""
+        self._bucket_starts(start, fill)
         # Serial scatter: every cell lists its items in index order, so the neighbour lists and
         # the order forces are summed in are the same in every run (a parallel scatter's order
         # depends on thread timing, and float sums on their order).

@@ -71,7 +71,6 @@ BENDING_CELLS = 16
 MAX_LOAD = units.KES_FB1_MAX_LOAD
 """F_m = 500 gf/cm [N/m]."""
 
-
 SHEAR_MAX_ANGLE = math.radians(8.0)
 """Largest shear angle [rad] (KES-FB1: ±8°)."""
 
