@@ -21,12 +21,14 @@ one table per kind). Three interactions use it:
 * **Crossing guard** (``after_step``). A particle whose signed distance to a nearby triangle's
   plane changes sign during the step while it passes inside the triangle (point and triangle
   interpolated linearly at the sign change) is put back on its side at distance d/2 and its
-  normal velocity relative to the triangle is removed. "Nearby": triangles whose centroid at
-  the end of the step is within one cell of the particle's swept box (and at most
-  GUARD_REACH cells from its end position) and whose swept box (corners at the start and end
-  of the step) meets the particle's. Later passes re-test only what the previous pass moved:
-  a particle it moved against every nearby triangle, any other particle against the nearby
-  triangles with a moved corner (the others give the previous pass's answer: no crossing).
+  normal velocity relative to the triangle is removed. "Nearby": triangles whose swept box
+  meets the particle's, both boxes taken in the frame that moves with the step's mean
+  displacement W (corners at the start of the step and at their end less W: a crossing is
+  the same event in any frame moving uniformly, and in this one a cloth that falls or
+  slides as a whole sweeps small boxes). Later passes re-test only what the previous pass
+  moved: a particle it moved against every nearby triangle, any other particle against the
+  nearby triangles with a moved corner (the others give the previous pass's answer: no
+  crossing).
 * **Tangles.** A particle the guard has put back in each of the last GUARD_RELEASE_STEPS
   steps is on the wrong side of the cloth: an earlier tangle, which the cloth's own forces
   pull it out of, through the triangle, every step (seen: a trouser leg's particle put back
@@ -39,11 +41,16 @@ that its box grown by d overlaps (at most MAX_CELL_SPAN cells per axis; larger t
 one list that every particle checks), so a particle reads its own cell's bucket only: a
 triangle within d of it has it inside that grown box. (Binned by centroid with a ±1 cell
 search, 8–27 buckets a particle, the search was 90 % of the repulsion kernel on the drop scene
-at N = 128: 18 of 20 ms.) Crossing guard: triangles are binned by their centroid at x;
-``reach`` is the largest distance per axis from a centroid to its swept box in this build,
-and the cells around the particle's swept box are cut to those overlapping it ± reach.
-Cells are visited in the same order, so the candidates and every sum are those of the uncut
-ranges.
+at N = 128: 18 of 20 ms.) Crossing guard: every triangle is listed in the bucket of each
+cell its swept box overlaps, and a particle reads the buckets of the cells its own swept box
+overlaps (at most GUARD_REACH cells from its end position): a crossing point lies in both
+boxes. (Binned by centroid, with the cells around the particle's box searched, the guard
+was the costliest collision kernel of the drop scene, 2.5–3.4 ms a step at N = 64; now
+1.4.) A triangle whose box spans more than MAX_CELL_SPAN cells on an axis is "fast": those
+are binned by centroid at the end of the step, ``reach`` is the largest distance per axis
+from such a centroid to its box, and a particle searches the cells around its box (at most
+GUARD_REACH from its end position) cut to those overlapping it ± reach. Cells are visited
+in the same order, so the candidates and every sum are those of the uncut ranges.
 """
 
 import time
@@ -61,6 +68,7 @@ SLACK = 1e-9  # added to the reach against rounding at a range's edge [m]
 #: spans at most this many cells per axis (a cloth triangle about a spacing across and
 #: d ≤ ¼ spacing spans one or two in a cell of 1.2 spacing + d); a larger one (a thread
 #: stretched far, in a step that will be rejected) goes on a list every particle checks.
+#: The guard lists swept boxes the same way (larger ones: "fast", binned by centroid).
 MAX_CELL_SPAN = 3
 #: Coordinates are clamped to ±CELL_LIMIT [m] (and NaN read as 0) before they are binned: a
 #: particle flung far away (or to NaN) inside a step that the pipeline will reject must not
@@ -174,15 +182,21 @@ class SelfContact:
         self.p_fill = ti.field(ti.i32, table)
         self.p_items = ti.field(ti.i32, n)
         m = max(self.tri_count, 1)
-        self.t_key = ti.field(ti.i32, m)
         self.t_start = ti.field(ti.i32, table + 1)
         self.t_fill = ti.field(ti.i32, table)
         # Items: by centroid for the guard (m), by every overlapped cell for the repulsion.
         self.t_items = ti.field(ti.i32, m * MAX_CELL_SPAN ** 3)
         self.t_large = ti.field(ti.i32, m)  # triangles spanning more cells (the repulsion)
+        # The guard's fast triangles (swept boxes spanning more cells), binned by centroid.
+        self.g_key = ti.field(ti.i32, m)
+        self.g_start = ti.field(ti.i32, table + 1)
+        self.g_fill = ti.field(ti.i32, table)
+        self.g_items = ti.field(ti.i32, m)
+        self.fast = ti.field(ti.i32, ())  # how many
+        self.shift = ti.Vector.field(3, float, ())  # the guard frame's displacement W [m]
         self.t_lo = ti.Vector.field(3, float, m)  # box of the triangle [m]
         self.t_hi = ti.Vector.field(3, float, m)
-        self.reach = ti.Vector.field(3, float, ())  # centroid to box, largest per axis [m]
+        self.reach = ti.Vector.field(3, float, ())  # fast triangles: centroid to box [m]
         # Guard: unit normals at the start / end of the step, and what the last pass moved.
         self.t_n0 = ti.Vector.field(3, float, m)
         self.t_n1 = ti.Vector.field(3, float, m)
@@ -239,47 +253,97 @@ class SelfContact:
             ti.atomic_add(self.p_fill[h], 1)
         self._scatter(self.p_key, self.p_start, self.p_fill, self.p_items, self.n)
 
+    @ti.func
+    def _box_cells(self, t, margin):
+        """(first cell, cells per axis, small) of the cells triangle t's box (t_lo, t_hi)
+        grown by ``margin`` [m] overlaps; small: it spans at most MAX_CELL_SPAN per axis."""
+        mm = ti.Vector.one(float, 3) * margin
+        c0 = self._cell(self.t_lo[t] - mm)
+        ext = self._cell(self.t_hi[t] + mm) - c0 + 1
+        return c0, ext, (ext <= MAX_CELL_SPAN).all()
+
+    @ti.func
+    def _count_in_cells(self, c0, ext):
+        """One more item in the bucket of every cell of the range (nested loops: no
+        divisions to find the cells)."""
+        for iz in range(ext[2]):
+            for iy in range(ext[1]):
+                for ix in range(ext[0]):
+                    ti.atomic_add(self.t_fill[_hash(c0 + ti.Vector([ix, iy, iz]), self.mask)], 1)
+
+    @ti.func
+    def _list_in_cells(self, t, c0, ext):
+        """Triangle t into the bucket of every cell of the range (call serially, after
+        :meth:`_count_in_cells` and :meth:`_bucket_starts`)."""
+        for iz in range(ext[2]):
+            for iy in range(ext[1]):
+                for ix in range(ext[0]):
+                    h = _hash(c0 + ti.Vector([ix, iy, iz]), self.mask)
+                    slot = self.t_fill[h]
+                    self.t_fill[h] = slot + 1
+                    self.t_items[slot] = t
+
     @ti.kernel
     def _build_triangles(self, x: ti.template(), x_prev: ti.template()):
-        """The guard's triangles: swept boxes (over x_prev and x) binned by centroid at x, and
-        the unit normals at both ends of the step."""
+        """The guard's triangles, in the frame that moves by W (the mean displacement of the
+        step, W·t at time t ∈ [0, 1]): swept boxes over the corners at x_prev and x − W, each
+        triangle in the bucket of every cell its box overlaps (fast ones, spanning more than
+        MAX_CELL_SPAN cells an axis, binned by centroid at x − W instead); and the unit
+        normals at both ends of the step."""
+        ti.loop_config(serialize=True)  # one sum, in particle order
+        for _ in range(1):
+            acc = ti.Vector.zero(float, 3)
+            for i in range(self.n):
+                acc += x[i] - x_prev[i]
+            w = acc / ti.max(self.n, 1)
+            if not ((w == w).all() and (ti.abs(w) < CELL_LIMIT).all()):
+                w = ti.Vector.zero(float, 3)  # a step gone to NaN: any frame will do
+            self.shift[None] = w
         for b in range(self.table):
             self.t_fill[b] = 0
+            self.g_fill[b] = 0
         self.reach[None] = ti.Vector.zero(float, 3)
+        self.fast[None] = 0
         for t in range(self.tri_count):
+            w = self.shift[None]
             tri = self.model.triangles[t]
             a = x[tri[0]]
             b = x[tri[1]]
             c = x[tri[2]]
-            lo = ti.min(ti.min(a, b), c)
-            hi = ti.max(ti.max(a, b), c)
             a0 = x_prev[tri[0]]
             b0 = x_prev[tri[1]]
             c0 = x_prev[tri[2]]
-            lo = ti.min(lo, ti.min(ti.min(a0, b0), c0))
-            hi = ti.max(hi, ti.max(ti.max(a0, b0), c0))
             n0, ok0 = _unit_normal(a0, b0, c0)
             n1, ok1 = _unit_normal(a, b, c)
             self.t_n0[t] = n0
             self.t_n1[t] = n1
             self.t_ok[t] = ok0 * ok1
-            cen = (a + b + c) / 3.0
-            self.t_lo[t] = lo
-            self.t_hi[t] = hi
-            ti.atomic_max(self.reach[None], ti.max(hi - cen, cen - lo))  # order-independent
-            h = _hash(self._cell(cen), self.mask)
-            self.t_key[t] = h
-            ti.atomic_add(self.t_fill[h], 1)
-        self._scatter(self.t_key, self.t_start, self.t_fill, self.t_items, self.tri_count)
-
-    @ti.func
-    def _contact_cells(self, t):
-        """(first cell, cells per axis, small) of the cells triangle t's box grown by the
-        repulsion distance d overlaps; small: it spans at most MAX_CELL_SPAN per axis."""
-        dd = ti.Vector.one(float, 3) * self.min_distance
-        c0 = self._cell(self.t_lo[t] - dd)
-        ext = self._cell(self.t_hi[t] + dd) - c0 + 1
-        return c0, ext, (ext <= MAX_CELL_SPAN).all()
+            lo = ti.min(ti.min(ti.min(a, b), c) - w, ti.min(ti.min(a0, b0), c0))
+            hi = ti.max(ti.max(ti.max(a, b), c) - w, ti.max(ti.max(a0, b0), c0))
+            self.t_lo[t] = lo - SLACK
+            self.t_hi[t] = hi + SLACK
+            first, ext, small = self._box_cells(t, 0.0)
+            if small:
+                self._count_in_cells(first, ext)
+            else:
+                cen = (a + b + c) / 3.0 - w
+                ti.atomic_max(self.reach[None], ti.max(hi - cen, cen - lo))  # order-free
+                h = _hash(self._cell(cen), self.mask)
+                self.g_key[t] = h
+                ti.atomic_add(self.g_fill[h], 1)
+                ti.atomic_add(self.fast[None], 1)
+        self._bucket_starts(self.t_start, self.t_fill, self.table)
+        self._bucket_starts(self.g_start, self.g_fill, self.table if self.fast[None] else 0)
+        ti.loop_config(serialize=True)  # every bucket lists its triangles in index order
+        for t in range(self.tri_count):
+            first, ext, small = self._box_cells(t, 0.0)
+            if small:
+                self._list_in_cells(t, first, ext)
+            else:
+                h = self.g_key[t]
+                slot = self.g_fill[h]
+                self.g_fill[h] = slot + 1
+                self.g_items[slot] = t
 
     @ti.kernel
     def _build_contact_triangles(self, x: ti.template()) -> ti.i32:
@@ -296,47 +360,39 @@ class SelfContact:
             c = x[tri[2]]
             self.t_lo[t] = ti.min(ti.min(a, b), c)
             self.t_hi[t] = ti.max(ti.max(a, b), c)
-            c0, ext, small = self._contact_cells(t)
-            if small:  # nested loops: no divisions to find the cells
-                for iz in range(ext[2]):
-                    for iy in range(ext[1]):
-                        for ix in range(ext[0]):
-                            h = _hash(c0 + ti.Vector([ix, iy, iz]), self.mask)
-                            ti.atomic_add(self.t_fill[h], 1)
-        self._bucket_starts(self.t_start, self.t_fill)
+            first, ext, small = self._box_cells(t, self.min_distance)
+            if small:
+                self._count_in_cells(first, ext)
+        self._bucket_starts(self.t_start, self.t_fill, self.table)
         large = 0
         ti.loop_config(serialize=True)  # every bucket lists its triangles in index order
         for t in range(self.tri_count):
-            c0, ext, small = self._contact_cells(t)
+            first, ext, small = self._box_cells(t, self.min_distance)
             if small:
-                for iz in range(ext[2]):
-                    for iy in range(ext[1]):
-                        for ix in range(ext[0]):
-                            h = _hash(c0 + ti.Vector([ix, iy, iz]), self.mask)
-                            slot = self.t_fill[h]
-                            self.t_fill[h] = slot + 1
-                            self.t_items[slot] = t
+                self._list_in_cells(t, first, ext)
             else:
                 self.t_large[large] = t
                 large += 1
         return large
 
     @ti.func
-    def _bucket_starts(self, start, fill):
+    def _bucket_starts(self, start, fill, buckets):
         """start = exclusive prefix of the bucket counts in fill; fill = start (each bucket's
-        next free slot, for the scatter that follows). Two top-level loops, the first serial."""
+        next free slot, for the scatter that follows), over the first ``buckets`` buckets
+        (the table, or 0 where there is nothing to sort). Two top-level loops, the first
+        serial."""
         ti.loop_config(serialize=True)
-        for b in range(self.table):
+        for b in range(buckets):
             if b == 0:
                 start[0] = 0
             start[b + 1] = start[b] + fill[b]
-        for b in range(self.table):
+        for b in range(buckets):
             fill[b] = start[b]
 
     @ti.func
     def _scatter(self, key, start, fill, items, count):
         """Counting sort of items by bucket: start = exclusive prefix of the counts in fill."""
-        self._bucket_starts(start, fill)
+        self._bucket_starts(start, fill, self.table)
         # Serial scatter: every cell lists its items in index order, so the neighbour lists and
         # the order forces are summed in are the same in every run (a parallel scatter's order
         # depends on thread timing, and float sums on their order).
@@ -541,71 +597,122 @@ class SelfContact:
         self._assemble_seconds = time.perf_counter() - t0
 
     # -- crossing guard (collider interface) ------------------------------------------------------
+    @ti.func
+    def _mark_moved(self, first, ext):
+        """b_moved = 1 for the bucket of every cell of the range."""
+        for iz in range(ext[2]):
+            for iy in range(ext[1]):
+                for ix in range(ext[0]):
+                    self.b_moved[_hash(first + ti.Vector([ix, iy, iz]), self.mask)] = 1
+
+    @ti.func
+    def _crossing(self, i, t, x: ti.template(), x_prev: ti.template(), plo, phi, retest,
+                  best_t, best_n, best_s1, best_side, best_tri):
+        """Crossing test of particle i against triangle t (retest: i moved in the last pass,
+        so t is tested even if none of its corners moved). plo, phi: i's swept box in the
+        guard's frame. An earlier crossing than best_t replaces (best_t, its normal, signed
+        distance at the end, side at the start, triangle)."""
+        # Nested: Taichi evaluates both sides of ``and``; the box test rejects the most.
+        if (phi >= self.t_lo[t]).all() and (plo <= self.t_hi[t]).all():
+            if (retest != 0 or self.t_moved[t] != 0) and self.t_ok[t] != 0:
+                best_t, best_n, best_s1, best_side, best_tri = self._crossing_test(
+                    i, t, x, x_prev, best_t, best_n, best_s1, best_side, best_tri)
+        return best_t, best_n, best_s1, best_side, best_tri
+
+    @ti.func
+    def _crossing_test(self, i, t, x: ti.template(), x_prev: ti.template(), best_t, best_n,
+                       best_s1, best_side, best_tri):
+        """The narrow phase of :meth:`_crossing`."""
+        xi = x[i]
+        pi = x_prev[i]
+        tri = self.model.triangles[t]
+        a0 = x_prev[tri[0]]
+        a1 = x[tri[0]]
+        n0 = self.t_n0[t]
+        n1 = self.t_n1[t]
+        s0 = (pi - a0).dot(n0)
+        s1 = (xi - a1).dot(n1)
+        if s0 * s1 < 0.0 or (s1 == 0.0 and s0 != 0.0):
+            tt = s0 / (s0 - s1)
+            if tt < best_t:
+                pt = pi + tt * (xi - pi)
+                b0 = x_prev[tri[1]]
+                c0 = x_prev[tri[2]]
+                at = a0 + tt * (a1 - a0)
+                bt = b0 + tt * (x[tri[1]] - b0)
+                ct = c0 + tt * (x[tri[2]] - c0)
+                if _inside_tri(pt, at, bt, ct, 1e-6):
+                    if not self._near_triangle(self.model.system, i, tri):
+                        best_t = tt
+                        best_n = n1
+                        best_s1 = s1
+                        best_side = 1.0 if s0 > 0.0 else -1.0
+                        best_tri = t
+        return best_t, best_n, best_s1, best_side, best_tri
+
     @ti.kernel
-    def _guard(self, x: ti.template(), x_prev: ti.template(), v: ti.template()) -> ti.i32:
-        """One pass: particles the last pass moved (p_moved = 1) are tested against every
-        triangle near them, the others only against triangles with a moved corner."""
-        for b in range(self.table):
+    def _guard(self, x: ti.template(), x_prev: ti.template(), v: ti.template(),
+               first_pass: ti.i32) -> ti.i32:
+        """One pass: particles the last pass moved (p_moved = 1, every particle in the first
+        pass) are tested against every triangle near them, the others only against triangles
+        with a moved corner. Search in the guard's frame (:meth:`_build_triangles`); the
+        tests themselves are the same in any frame that moves uniformly."""
+        later = 0 if first_pass else 1  # the first pass needs no marks: it tests everything
+        for b in range(self.table * later):
             self.b_moved[b] = 0
-        for t in range(self.tri_count):
+        for t in range(self.tri_count * later):
             tri = self.model.triangles[t]
             moved = self.p_moved[tri[0]] | self.p_moved[tri[1]] | self.p_moved[tri[2]]
             self.t_moved[t] = moved
-            if moved != 0:
-                self.b_moved[self.t_key[t]] = 1  # the same value from every writer
+            if moved != 0:  # b_moved gets the same value from every writer
+                first, ext, small = self._box_cells(t, 0.0)
+                if small:
+                    self._mark_moved(first, ext)
+                else:
+                    self.b_moved[self.g_key[t]] = 1
         found = 0
         reach = self.reach[None] + SLACK
+        w = self.shift[None]
+        fast = self.fast[None]
         for i in range(self.n):
             xi = x[i]
-            pi = x_prev[i]
             out_x = xi
             out_v = v[i]
             moved = 0
-            self_moved = self.p_moved[i]
+            retest = self.p_moved[i]
             if self.model.inv_mass[i] > 0.0 and self.stuck[i] < GUARD_RELEASE_STEPS:
-                plo = ti.min(xi, pi)
-                phi = ti.max(xi, pi)
+                pi = x_prev[i]
+                plo = ti.min(xi - w, pi)
+                phi = ti.max(xi - w, pi)
                 best_t = 2.0
                 best_n = ti.Vector.zero(float, 3)
                 best_s1 = 0.0
                 best_side = 1.0
                 best_tri = -1
-                mid = self._cell(xi)
-                c0, ext, count = self._cell_range(
-                    ti.max(self._cell(plo) - 1, mid - GUARD_REACH),
-                    ti.min(self._cell(phi) + 1, mid + GUARD_REACH), plo - reach, phi + reach)
+                mid = self._cell(xi - w)
+                # Triangles listed in every cell they overlap: the cells of i's own box.
+                c0, ext, count = self._cell_range(mid - GUARD_REACH, mid + GUARD_REACH, plo,
+                                                  phi)
                 for kc in range(count):
                     h = self._bucket(kc, c0, ext)
-                    if self_moved != 0 or self.b_moved[h] != 0:
+                    if retest != 0 or self.b_moved[h] != 0:
                         for e in range(self.t_start[h], self.t_start[h + 1]):
-                            t = self.t_items[e]
-                            if (self_moved != 0 or self.t_moved[t] != 0) and \
-                                    self.t_ok[t] != 0 and (phi >= self.t_lo[t]).all() and \
-                                    (plo <= self.t_hi[t]).all():
-                                tri = self.model.triangles[t]
-                                a0 = x_prev[tri[0]]
-                                a1 = x[tri[0]]
-                                n0 = self.t_n0[t]
-                                n1 = self.t_n1[t]
-                                s0 = (pi - a0).dot(n0)
-                                s1 = (xi - a1).dot(n1)
-                                if s0 * s1 < 0.0 or (s1 == 0.0 and s0 != 0.0):
-                                    tt = s0 / (s0 - s1)
-                                    if tt < best_t:
-                                        pt = pi + tt * (xi - pi)
-                                        b0 = x_prev[tri[1]]
-                                        c0p = x_prev[tri[2]]
-                                        at = a0 + tt * (a1 - a0)
-                                        bt = b0 + tt * (x[tri[1]] - b0)
-                                        ct = c0p + tt * (x[tri[2]] - c0p)
-                                        if _inside_tri(pt, at, bt, ct, 1e-6):
-                                            if not self._near_triangle(self.model.system, i,
-                                                                       tri):
-                                                best_t = tt
-                                                best_n = n1
-                                                best_s1 = s1
-                                                best_side = 1.0 if s0 > 0.0 else -1.0
-                                                best_tri = t
+                            best_t, best_n, best_s1, best_side, best_tri = self._crossing(
+                                i, self.t_items[e], x, x_prev, plo, phi, retest, best_t,
+                                best_n, best_s1, best_side, best_tri)
+                # Fast triangles, by centroid: the cells around i's box, cut to it ± reach.
+                if fast > 0:
+                    c0, ext, count = self._cell_range(
+                        ti.max(self._cell(plo) - 1, mid - GUARD_REACH),
+                        ti.min(self._cell(phi) + 1, mid + GUARD_REACH), plo - reach,
+                        phi + reach)
+                    for kc in range(count):
+                        h = self._bucket(kc, c0, ext)
+                        if retest != 0 or self.b_moved[h] != 0:
+                            for e in range(self.g_start[h], self.g_start[h + 1]):
+                                best_t, best_n, best_s1, best_side, best_tri = self._crossing(
+                                    i, self.g_items[e], x, x_prev, plo, phi, retest, best_t,
+                                    best_n, best_s1, best_side, best_tri)
                 if best_t <= 1.0:
                     found += 1
                     moved = 1
@@ -644,9 +751,9 @@ class SelfContact:
         t0 = time.perf_counter()
         crossings = 0
         self.p_moved.fill(1)  # the first pass tests everything
-        for _ in range(GUARD_PASSES):
+        for k in range(GUARD_PASSES):
             self._build_triangles(state.x, state.x_prev)
-            found = self._guard(state.x, state.x_prev, state.v)
+            found = self._guard(state.x, state.x_prev, state.v, int(k == 0))
             crossings += found
             if found == 0:
                 break

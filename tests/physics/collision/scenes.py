@@ -100,26 +100,31 @@ def segment_mesh_hits(p, q, vertices, faces) -> np.ndarray:
     return out
 
 
-def cloth_crossings(x0, x1, triangles) -> int:
+def crossings(x0, x1, triangles, *, eps: float = 0.0, skip=None):
     """Particle–triangle crossings of one step (numpy reference, all pairs): the particle's
-    signed distance to the triangle's plane changes sign and, at the linearly interpolated
-    time of the sign change, the particle lies inside the interpolated triangle."""
+    signed distance to the triangle's plane (unit normals at the start and at the end of the
+    step) changes sign and, at the linearly interpolated time of the sign change, the
+    particle lies inside the interpolated triangle (barycentric slack ``eps``). A triangle
+    with the particle as a corner never counts, nor one where ``skip(i, t)`` is true.
+
+    Returns (particle, triangle, time in [0, 1], s1) arrays, s1 the particle's signed distance
+    to the triangle's plane at the end of the step [m]."""
     tri = np.asarray(triangles)
-    count = 0
     a0, b0, c0 = (x0[tri[:, k]] for k in range(3))
     a1, b1, c1 = (x1[tri[:, k]] for k in range(3))
     n0 = np.cross(b0 - a0, c0 - a0)
     n1 = np.cross(b1 - a1, c1 - a1)
     n0 /= np.linalg.norm(n0, axis=1, keepdims=True)
     n1 /= np.linalg.norm(n1, axis=1, keepdims=True)
+    out = []
     for i in range(len(x0)):
         keep = ~np.any(tri == i, axis=1)
         s0 = np.einsum("ij,ij->i", x0[i] - a0, n0)
         s1 = np.einsum("ij,ij->i", x1[i] - a1, n1)
-        cand = keep & (s0 * s1 < 0)
-        if not cand.any():
+        cand = np.flatnonzero(keep & (s0 * s1 < 0))
+        if not len(cand):
             continue
-        t = (s0 / (s0 - s1))[cand][:, None]
+        t = (s0[cand] / (s0[cand] - s1[cand]))[:, None]
         p = x0[i] + t * (x1[i] - x0[i])
         at = a0[cand] + t * (a1[cand] - a0[cand])
         bt = b0[cand] + t * (b1[cand] - b0[cand])
@@ -129,5 +134,14 @@ def cloth_crossings(x0, x1, triangles) -> int:
         den = np.maximum(np.einsum("ij,ij->i", nn, nn), 1e-300)
         v = np.einsum("ij,ij->i", np.cross(e1, w), nn) / den
         u = np.einsum("ij,ij->i", np.cross(w, e2), nn) / den
-        count += int(np.sum((u >= 0) & (v >= 0) & (u + v <= 1)))
-    return count
+        inside = (u >= -eps) & (v >= -eps) & (u + v <= 1 + eps)
+        for k in np.flatnonzero(inside):
+            if skip is None or not skip(i, int(cand[k])):
+                out.append((i, int(cand[k]), float(t[k, 0]), float(s1[cand[k]])))
+    table = np.array(out, dtype=float).reshape(-1, 4)
+    return table[:, 0].astype(int), table[:, 1].astype(int), table[:, 2], table[:, 3]
+
+
+def cloth_crossings(x0, x1, triangles) -> int:
+    """How many particle–triangle crossings the step from x0 to x1 has (:func:`crossings`)."""
+    return len(crossings(x0, x1, triangles)[0])
