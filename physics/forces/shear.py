@@ -29,7 +29,7 @@ import taichi as ti
 
 from physics.forces.angle import angle_geometry, cosine_energy_terms
 from physics.forces.interaction import InteractionSet
-from physics.forces.tensile_law import tension_and_tangent
+from physics.forces.tensile_law import blended_tension
 
 COS_LIMIT = 1.0 - 1e-9
 
@@ -105,10 +105,9 @@ class ShearForce(InteractionSet):
         for arm in ti.static(range(2)):
             j = self.idx[k, arm + 1]
             strain = (x[j] - x[o]).norm() / self.arm_length[k][arm] - 1.0
-            t_warp, _ = tension_and_tangent(strain, self.laws[0])
-            t_weft, _ = tension_and_tangent(strain, self.laws[1])
             cw = self.arm_warp[k][arm]
-            total += ti.max(cw * t_warp + (1.0 - cw) * t_weft, 0.0)
+            t, _ = blended_tension(strain, self.laws[0], self.laws[1], cw, 1.0 - cw)
+            total += ti.max(t, 0.0)
         return ti.min(ti.max(total / self.reference_tension, self.slack_ratio), 1.0)
 
     @ti.func

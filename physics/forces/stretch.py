@@ -14,7 +14,7 @@ import numpy as np
 import taichi as ti
 
 from physics.forces.interaction import InteractionSet
-from physics.forces.tensile_law import tension_and_tangent
+from physics.forces.tensile_law import blended_tension
 
 MIN_LENGTH = 1e-12  # [m]
 
@@ -78,11 +78,9 @@ class StretchForce(InteractionSet):
         nrm = d / length
         l0 = self.rest_length[k]
         strain = length / l0 - 1.0
-        tw, kw = tension_and_tangent(strain, self.laws[0])
-        tf, kf = tension_and_tangent(strain, self.laws[1])
         w = self.width[k]
-        f = w[0] * tw + w[1] * tf  # [N]
-        kl = (w[0] * kw + w[1] * kf) / l0  # df/dl [N/m]
+        f, kl = blended_tension(strain, self.laws[0], self.laws[1], w[0], w[1])  # f, df/dε [N]
+        kl /= l0  # df/dl [N/m]
         nn = nrm.outer_product(nrm)
         transverse = f / length
         if ti.static(psd):

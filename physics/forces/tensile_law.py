@@ -27,3 +27,21 @@ def tension_and_tangent(strain, law):
         t += fm * (1.0 - alpha) * p * r
         k += fm * (1.0 - alpha) * n * p / emt
     return t, k
+
+
+@ti.func
+def blended_tension(strain, law_a, law_b, wa, wb):
+    """(wa·T_a + wb·T_b, wa·T'_a + wb·T'_b) for two laws at one strain, each law evaluated
+    only where its weight is not zero (a thread along the warp or the weft needs one law;
+    each costs a pow). Units: those of T times those of the weights."""
+    t = 0.0
+    k = 0.0
+    if wa != 0.0:
+        ta, ka = tension_and_tangent(strain, law_a)
+        t += wa * ta
+        k += wa * ka
+    if wb != 0.0:
+        tb, kb = tension_and_tangent(strain, law_b)
+        t += wb * tb
+        k += wb * kb
+    return t, k
