@@ -9,7 +9,11 @@ removed at the end. The figure: wall s per simulated s (``drop``), start-to-sett
 (``dress``), frames per wall s (``viewer``).
 
     .venv/bin/python benchmarks/ab.py --base 73b75d5 [--scene drop] [--n 32 64 128]
-        [--runs 3] [-- extra bench arguments]
+        [--runs 3] [--seeds] [-- extra bench arguments]
+
+The drop scene is chaotic at N = 128 (its halved steps vary from 10 to 18 with 1 nm
+perturbations of the start, app.bench.drop.PERTURBATION): ``--seeds`` runs seed k in run k of
+both trees, where both have ``bench --seed``.
 """
 
 from __future__ import annotations
@@ -56,6 +60,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--n", type=int, nargs="*", default=[64],
                         help="drop: particles per side, one comparison each (default 64)")
     parser.add_argument("--runs", type=int, default=3, help="runs per tree and size")
+    parser.add_argument("--seeds", action="store_true",
+                        help="drop: run k of either tree starts perturbed by seed k (bench "
+                             "--seed k; both revisions need it), so that the medians are over "
+                             "trajectories of the chaotic scene as well as the machine's noise")
     parser.add_argument("extra", nargs="*", help="more bench arguments (after --)")
     args = parser.parse_args(argv)
     if args.runs < 1:
@@ -78,8 +86,9 @@ def main(argv: list[str] | None = None) -> int:
             extra = (["--n", str(n)] if n is not None else []) + args.extra
             figs: dict[str, list[float]] = {"this": [], "base": []}
             for k in range(args.runs):
+                seed = ["--seed", str(k)] if args.seeds else []
                 for name, tree in (("this", ROOT), ("base", base)):
-                    r = bench_once(tree, args.scene, extra, tmp / f"{name}.json")
+                    r = bench_once(tree, args.scene, extra + seed, tmp / f"{name}.json")
                     figs[name].append(figure(r, args.scene))
                     size = f" N={n}" if n is not None else ""
                     print(f"  run {k + 1}{size} {name}: {figs[name][-1]:.3f}", flush=True)

@@ -47,6 +47,14 @@ ON_SPHERE_GAP = 5e-3  # the particle over the sphere's top rests within this of 
 #: 15 % against 22 / 24 / 23 %, is set by where the folds fall, not by the limit (15 % gave 13
 #: / 17 / 29 %). Side by side at N = 64: 1.67 against 2.41 wall s per simulated s.
 MAX_STRAIN_CHANGE = 0.1
+#: Runs with a seed other than 0 (``--seed``, or the runs after the first of ``--repeat``)
+#: start from the positions moved by normal random offsets of this scale [m] per coordinate:
+#: a nanometre, far below any length of the scene (the cloth is 0.5 mm thick) and far above
+#: float64 rounding at 1 m. The scene is chaotic after the impact: at N = 128, 1 nm offsets
+#: (or a change in the last bits of a force) gave 10 to 18 halved steps (2026-12-24, seeds 0–4:
+#: the impact's 7 + 2 + 1 in every run, the rest in folds that snap late in the run), about
+#: 30 % of the wall time; a median over seeds is the scene's cost, one trajectory's is luck.
+PERTURBATION = 1e-9
 
 
 def drop_positions(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -92,15 +100,26 @@ def build_drop(n: int, *, tolerance: float | None = None, force_tolerance: float
     return model, integ, model.state(), control, colliders
 
 
-def reset(model, state, colliders, integ=None) -> None:
+def start_positions(model, seed: int = 0) -> np.ndarray:
+    """The cloth's initial positions (n, 3) [m], moved by PERTURBATION-scale normal random
+    offsets of ``seed`` unless it is 0."""
+    x = np.array(model.initial_positions, dtype=np.float64)
+    if seed:
+        x += np.random.default_rng(seed).normal(scale=PERTURBATION, size=x.shape)
+    return x
+
+
+def reset(model, state, colliders, integ=None, seed: int = 0) -> None:
     """Back to the initial, resting, unconstrained cloth (contact flags and the forces'
-    internal state cleared; the integrator's step-size history too when given)."""
+    internal state cleared; the integrator's step-size history too when given), its
+    positions perturbed by ``seed`` (:func:`start_positions`)."""
     from physics.state import FIXED, FREE
 
     if integ is not None and hasattr(integ, "reset_control"):
         integ.reset_control()
-    state.x.from_numpy(model.initial_positions)
-    state.x_prev.from_numpy(model.initial_positions)
+    x = start_positions(model, seed)
+    state.x.from_numpy(x)
+    state.x_prev.from_numpy(x)
     model.reset_forces(state.x)
     state.v.fill(0.0)
     state.dv.fill(0.0)
@@ -170,8 +189,8 @@ def drop(options: BenchOptions) -> BenchResult:
 
     runs = []
     halved = []  # steps the step-size control took as two half steps, per run
-    for _ in range(options.repeat):
-        reset(model, state, colliders, integ)
+    for r in range(options.repeat):
+        reset(model, state, colliders, integ, seed=options.seed + r)
         depth[0] = 0.0
         before = integ.halvings
         runs.append(timed_steps(integ, state, control, dt, steps, after=check))
@@ -184,6 +203,8 @@ def drop(options: BenchOptions) -> BenchResult:
              "lowest_point_m": float(x[:, 1].min()),
              "final_max_speed_m_s": float(np.linalg.norm(v, axis=1).max()),
              "halved_steps": int(np.median(halved)),
+             "halved_steps_per_run": halved,
+             "seeds": [options.seed + r for r in range(options.repeat)],
              "max_strain_change": MAX_STRAIN_CHANGE,
              "cg_tolerance": integ.pcg.tolerance,
              "force_tolerance": integ.force_tolerance,

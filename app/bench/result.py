@@ -29,6 +29,8 @@ class BenchOptions:
     preconditioner : CG preconditioner (physics.linalg.pcg.PRECONDITIONERS; None: default)
     quality : the viewer scene's quality (app.pipeline.live.QUALITIES: "live", the viewer's
         default, or "full", the offline settings)
+    seed : drop: timed run r starts from the cloth's positions perturbed by the random offsets
+        of seed + r (app.bench.drop.PERTURBATION); seed 0 is the exact start
     """
 
     n: int | None = None
@@ -39,6 +41,7 @@ class BenchOptions:
     force_tolerance: float | None = None
     preconditioner: str | None = None
     quality: str = "live"
+    seed: int = 0
 
 
 @dataclass

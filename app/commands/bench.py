@@ -56,6 +56,11 @@ def register(sub) -> None:
     p.add_argument("--quality", default="live", choices=QUALITIES,
                    help="viewer: the viewer's quality (default live: one step per frame, "
                         "1 %% CG residual; full: as drapesim simulate)")
+    p.add_argument("--seed", type=int, default=0,
+                   help="drop: start run r from positions perturbed by 1 nm random offsets of "
+                        "seed SEED + r (default 0: the first run starts exactly as the scene "
+                        "is defined); the drop at N = 128 is chaotic, so a median over seeds "
+                        "represents it better than repeats of one trajectory")
     p.add_argument("--json", default=None, help="write the figures to this JSON file")
     p.set_defaults(func=run)
 
@@ -69,11 +74,14 @@ def run(args) -> int:
         raise UserError("--tolerance must be within (0, 0.1]")
     if args.force_tolerance is not None and not 0.0 <= args.force_tolerance < 1.0:
         raise UserError("--force-tolerance must be within [0, 1)")
+    if args.seed < 0:
+        raise UserError("--seed must be at least 0")
     init_taichi(args.arch, precision=args.precision, deterministic=args.threads == "one")
     options = BenchOptions(n=args.n, spacing=args.spacing, substeps=args.substeps,
                            repeat=args.repeat, tolerance=args.tolerance,
                            force_tolerance=args.force_tolerance,
-                           preconditioner=args.preconditioner, quality=args.quality)
+                           preconditioner=args.preconditioner, quality=args.quality,
+                           seed=args.seed)
     result = run_scene(args.scene, options)
     result.extra["arch"] = args.arch
     result.extra["precision"] = args.precision

@@ -70,12 +70,29 @@ def test_on_sphere_tells_draped_from_slid_off():
     assert not on_sphere(_cap(thickness=thk) + np.array([0.0, 0.02, 0.0]), thk)[0]
 
 
+def test_seeds_perturb_the_start_by_a_nanometre():
+    """Seed 0 is the scene's exact start; other seeds move every coordinate by offsets of
+    PERTURBATION's scale, different for different seeds (the runs of ``--repeat``)."""
+    from types import SimpleNamespace
+
+    from app.bench.drop import PERTURBATION, drop_positions, start_positions
+
+    _, x0 = drop_positions(32)
+    model = SimpleNamespace(initial_positions=x0)
+    np.testing.assert_array_equal(start_positions(model, 0), x0)
+    d1 = start_positions(model, 1) - x0
+    d2 = start_positions(model, 2) - x0
+    assert 0.8 * PERTURBATION < np.sqrt(np.mean(d1 ** 2)) < 1.2 * PERTURBATION
+    assert np.abs(d1).max() < 6 * PERTURBATION and np.abs(d1 - d2).max() > PERTURBATION
+
+
 @pytest.mark.parametrize("argv, word", [
     (["bench", "drop", "--n", "2"], "--n"),
     (["bench", "drop", "--repeat", "0"], "--repeat"),
     (["bench", "drop", "--substeps", "0"], "--substeps"),
     (["bench", "drop", "--force-tolerance", "-0.1"], "--force-tolerance"),
     (["bench", "dress", "--n", "10"], "--spacing"),
+    (["bench", "drop", "--seed", "-1"], "--seed"),
 ])
 def test_bad_input_one_line_exit_2(capsys, argv, word):
     assert main(argv) == 2
