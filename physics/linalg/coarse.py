@@ -196,6 +196,7 @@ class CoarseSpace:
         self.blocks = ti.Matrix.field(DOF, DOF, float, self.block_count)
         self.centre = ti.Vector.field(3, float, nagg)
         self.radius = ti.field(float, nagg)
+        self.d = ti.Vector.field(3, float, n)  # each particle's offset in its patch [-]
         # A_c⁻¹ (m × m), or (factored) the columns of its Cholesky factor L within the band,
         # band[j, k] = L[j + k, j] (m × (kd + 1)); active: 0 while there is no correction.
         if self.factored:
@@ -217,19 +218,19 @@ class CoarseSpace:
             self.fine_col.from_numpy(col[fine].astype(np.int32))
 
     @ti.func
-    def offset(self, i, x):
-        """d_i = (x_i − x̄_I)/ρ_I, particle i's place in its patch I (dimensionless); the
-        patch's basis is P_i = S_i T_i, T_i = [I | −[d_i]×] (θ × d = −[d]× θ), whose
-        structure restriction, prolongation and assembly below spell out (a fraction of the
-        multiply-adds of the 3×6 matrix products)."""
-        a = self.patch[i]
-        return (x[i] - self.centre[a]) / self.radius[a]
+    def offset(self, i):
+        """d_i = (x_i − x̄_I)/ρ_I, particle i's place in its patch I (dimensionless), at the
+        positions x of the last :meth:`build` (kept per particle: restriction, prolongation
+        and assembly read it, a division each time otherwise); the patch's basis is
+        P_i = S_i T_i, T_i = [I | −[d_i]×] (θ × d = −[d]× θ), whose structure they spell out
+        (a fraction of the multiply-adds of the 3×6 matrix products)."""
+        return self.d[i]
 
     @ti.func
     def restricted(self, i, x, kind, normal, r):
         """P_iᵀ r = T_iᵀ S_i r = (S_i r, d_i × S_i r), a 6-vector."""
         s = apply_filter(kind[i], normal[i], r)
-        w = self.offset(i, x).cross(s)
+        w = self.offset(i).cross(s)
         return ti.Vector([s[0], s[1], s[2], w[0], w[1], w[2]])
 
     @ti.kernel
@@ -245,6 +246,10 @@ class CoarseSpace:
                 r2 += (x[self.members[k]] - c).norm_sqr()
             self.centre[a] = c
             self.radius[a] = ti.max(ti.sqrt(r2 / ti.max(b1 - b0, 1)), 1e-9)
+        for i in range(self.n):
+            a = self.patch[i]
+            if a >= 0:
+                self.d[i] = (x[i] - self.centre[a]) / self.radius[a]
 
     @ti.kernel
     def _assemble(self, A: ti.template(), x: ti.template(), kind: ti.template(),
@@ -262,8 +267,8 @@ class CoarseSpace:
                     blk = filter_matrix(kind[i], normal[i]) @ blk
                 if kind[j] != FREE:
                     blk = blk @ filter_matrix(kind[j], normal[j])
-                dj = self.offset(j, x)
-                di = self.offset(i, x)
+                dj = self.offset(j)
+                di = self.offset(i)
                 top = ti.Matrix.zero(float, 3, DOF)
                 for r in ti.static(range(3)):
                     rot = dj.cross(ti.Vector([blk[r, 0], blk[r, 1], blk[r, 2]]))
@@ -416,5 +421,5 @@ class CoarseSpace:
             # S_i T_i e = S_i (e_t + e_θ × d_i)
             et = ti.Vector([self.ec[DOF * a], self.ec[DOF * a + 1], self.ec[DOF * a + 2]])
             er = ti.Vector([self.ec[DOF * a + 3], self.ec[DOF * a + 4], self.ec[DOF * a + 5]])
-            out = apply_filter(kind[i], normal[i], et + er.cross(self.offset(i, x)))
+            out = apply_filter(kind[i], normal[i], et + er.cross(self.offset(i)))
         return out
