@@ -606,6 +606,21 @@ class SelfContact:
                     self.b_moved[_hash(first + ti.Vector([ix, iy, iz]), self.mask)] = 1
 
     @ti.func
+    def _scan(self, i, c0, ext, count, start: ti.template(), items: ti.template(),
+              x: ti.template(), x_prev: ti.template(), plo, phi, retest, best_t, best_n,
+              best_s1, best_side, best_tri):
+        """:meth:`_crossing` for the triangles in the buckets of a cell range (those with a
+        moved triangle only, unless ``retest``), listed by ``start`` / ``items``."""
+        for kc in range(count):
+            h = self._bucket(kc, c0, ext)
+            if retest != 0 or self.b_moved[h] != 0:
+                for e in range(start[h], start[h + 1]):
+                    best_t, best_n, best_s1, best_side, best_tri = self._crossing(
+                        i, items[e], x, x_prev, plo, phi, retest, best_t, best_n, best_s1,
+                        best_side, best_tri)
+        return best_t, best_n, best_s1, best_side, best_tri
+
+    @ti.func
     def _crossing(self, i, t, x: ti.template(), x_prev: ti.template(), plo, phi, retest,
                   best_t, best_n, best_s1, best_side, best_tri):
         """Crossing test of particle i against triangle t (retest: i moved in the last pass,
@@ -693,26 +708,18 @@ class SelfContact:
                 # Triangles listed in every cell they overlap: the cells of i's own box.
                 c0, ext, count = self._cell_range(mid - GUARD_REACH, mid + GUARD_REACH, plo,
                                                   phi)
-                for kc in range(count):
-                    h = self._bucket(kc, c0, ext)
-                    if retest != 0 or self.b_moved[h] != 0:
-                        for e in range(self.t_start[h], self.t_start[h + 1]):
-                            best_t, best_n, best_s1, best_side, best_tri = self._crossing(
-                                i, self.t_items[e], x, x_prev, plo, phi, retest, best_t,
-                                best_n, best_s1, best_side, best_tri)
+                best_t, best_n, best_s1, best_side, best_tri = self._scan(
+                    i, c0, ext, count, self.t_start, self.t_items, x, x_prev, plo, phi,
+                    retest, best_t, best_n, best_s1, best_side, best_tri)
                 # Fast triangles, by centroid: the cells around i's box, cut to it ± reach.
                 if fast > 0:
                     c0, ext, count = self._cell_range(
                         ti.max(self._cell(plo) - 1, mid - GUARD_REACH),
                         ti.min(self._cell(phi) + 1, mid + GUARD_REACH), plo - reach,
                         phi + reach)
-                    for kc in range(count):
-                        h = self._bucket(kc, c0, ext)
-                        if retest != 0 or self.b_moved[h] != 0:
-                            for e in range(self.g_start[h], self.g_start[h + 1]):
-                                best_t, best_n, best_s1, best_side, best_tri = self._crossing(
-                                    i, self.g_items[e], x, x_prev, plo, phi, retest, best_t,
-                                    best_n, best_s1, best_side, best_tri)
+                    best_t, best_n, best_s1, best_side, best_tri = self._scan(
+                        i, c0, ext, count, self.g_start, self.g_items, x, x_prev, plo, phi,
+                        retest, best_t, best_n, best_s1, best_side, best_tri)
                 if best_t <= 1.0:
                     found += 1
                     moved = 1
