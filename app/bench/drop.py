@@ -189,17 +189,20 @@ def drop(options: BenchOptions) -> BenchResult:
 
     runs = []
     halved = []  # steps the step-size control took as two half steps, per run
+    stayed = []  # on_sphere at the end of each run
     for r in range(options.repeat):
         reset(model, state, colliders, integ, seed=options.seed + r)
-        depth[0] = 0.0
         before = integ.halvings
         runs.append(timed_steps(integ, state, control, dt, steps, after=check))
         halved.append(integ.halvings - before)
+        stayed.append(on_sphere(state.x.to_numpy(), model.material.thickness)[0])
     x = state.x.to_numpy()
-    stays, offset, gap = on_sphere(x, model.material.thickness)
+    _, offset, gap = on_sphere(x, model.material.thickness)
     v = state.v.to_numpy()
-    extra = {"max_penetration_m": max(depth[0], 0.0), "on_sphere": stays,
-             "centroid_offset_m": offset, "top_gap_m": gap,
+    # Penetration: the deepest of every run; on the sphere: at the end of every run; the
+    # rest describes the last run's end.
+    extra = {"max_penetration_m": max(depth[0], 0.0), "on_sphere": all(stayed),
+             "on_sphere_per_run": stayed, "centroid_offset_m": offset, "top_gap_m": gap,
              "lowest_point_m": float(x[:, 1].min()),
              "final_max_speed_m_s": float(np.linalg.norm(v, axis=1).max()),
              "halved_steps": int(np.median(halved)),
