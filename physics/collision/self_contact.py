@@ -176,7 +176,7 @@ class SelfContact:
             table *= 2
         self.table = table
         self.mask = table - 1
-        # Hashed grids: particles, and triangles by centroid (with their box).
+        # Hashed grids: particles, and triangles listed in every cell their box overlaps.
         self.p_key = ti.field(ti.i32, n)
         self.p_start = ti.field(ti.i32, table + 1)
         self.p_fill = ti.field(ti.i32, table)
@@ -184,7 +184,7 @@ class SelfContact:
         m = max(self.tri_count, 1)
         self.t_start = ti.field(ti.i32, table + 1)
         self.t_fill = ti.field(ti.i32, table)
-        # Items: by centroid for the guard (m), by every overlapped cell for the repulsion.
+        # Items: the repulsion's lists (boxes grown by d), then each guard pass's (swept).
         self.t_items = ti.field(ti.i32, m * MAX_CELL_SPAN ** 3)
         self.t_large = ti.field(ti.i32, m)  # triangles spanning more cells (the repulsion)
         # The guard's fast triangles (swept boxes spanning more cells), binned by centroid.
