@@ -37,15 +37,19 @@ ON_SPHERE_GAP = 5e-3  # the particle over the sphere's top rests within this of 
 #: default, 10⁻⁵ and no force criterion, took 105 iterations per step (median) at N = 64
 #: against 20–30 (``--tolerance 1e-5 --force-tolerance 0`` gives it back).
 #: Step-size control of the solver (physics ImplicitEuler ``max_strain_change``): a step in
-#: which a thread's strain changes by more than this is taken as two half steps (at most
-#: three halvings). At impact the cloth falls 4 cm per step past the rim of its contact
-#: with the sphere; at N = 128 (threads 0.8 cm long) one linearised step saw those threads as
-#: barely stretched and the next found them at 26 % strain, then 210 %. 10 % a step (5 % until
-#: 2026-12-24) still catches that; at N = 32 / 64 / 128 it halved 4 / 6 / 10 of the 60 steps
-#: where 5 % halved 11 / 17 / 11, each halving costing three solves, and the cloth stayed on
-#: the sphere with no penetration either way; the largest thread strain of the run, 27 / 25 /
-#: 15 % against 22 / 24 / 23 %, is set by where the folds fall, not by the limit (15 % gave 13
-#: / 17 / 29 %). Side by side at N = 64: 1.67 against 2.41 wall s per simulated s.
+#: which a thread's strain changes by more than this is undone and retried in substeps as
+#: many halvings finer as bring the change under it (at most three). At impact the cloth
+#: falls 4 cm per step past the rim of its contact with the sphere; at N = 128 (threads
+#: 0.8 cm long) one linearised step saw those threads as barely stretched and the next found
+#: them at 26 % strain, then 210 %. 10 % a step (5 % until 2026-12-24) still catches that;
+#: at N = 32 / 64 / 128 it halved 4 / 6 / 10 of the 60 steps where 5 % halved 11 / 17 / 11,
+#: each halving then costing three solves, and the cloth stayed on the sphere with no
+#: penetration either way; the largest thread strain of the run, 27 / 25 / 15 % against
+#: 22 / 24 / 23 %, is set by where the folds fall, not by the limit (15 % gave 13 / 17 /
+#: 29 %). Side by side at N = 64: 1.67 against 2.41 wall s per simulated s. Retried as many
+#: levels finer as the change asks (one level at a time before; 2026-12-24 afternoon, seeds
+#: 0–4): 69–74 solves at N = 64 against 75, 77–81 at N = 128 against 81–89, 72 at N = 32
+#: against 71.
 MAX_STRAIN_CHANGE = 0.1
 #: Runs with a seed other than 0 (``--seed``, or the runs after the first of ``--repeat``)
 #: start from the positions moved by normal random offsets of this scale [m] per coordinate:

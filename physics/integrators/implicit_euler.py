@@ -13,8 +13,9 @@ physics.linalg.coarse). The solve is warm-started from the last Δv.
 Step-size control (as in Baraff & Witkin's "Large steps": a step is retried at half size
 when a stretch changed too much): with ``max_strain_change`` set, a step after which some
 thread's tensile strain grew by more than that is undone before the colliders respond and
-is taken as two half steps, at most ``max_halvings`` times over; the steps after it start
-as finely divided, and two clean steps in a row double the step again. One Newton step
+retried in substeps as many halvings finer as should bring the growth under the limit (at
+least one, at most ``max_halvings`` in all); the substeps after it stay as fine, and two
+clean substeps in a row double them again. One Newton step
 linearises the threads where they are: a thread turned through a large angle within one
 step (a cloth falling past the rim of its contact with a sphere at a few cm per step, with
 threads under a cm long) is seen as barely stretched, and the next step finds it stretched
@@ -82,6 +83,7 @@ class ImplicitEuler(Integrator):
         self.max_strain_change = float(max_strain_change)
         self.max_halvings = int(max_halvings)
         self.halvings = 0  # steps rejected by the step-size control so far
+        self._growth = 0.0  # the last checked step's largest strain change [-]
         self.reset_control()
         n = model.particle_count
         if self.max_strain_change > 0.0:  # the start of a step, to undo it (x is in x_prev)
@@ -122,13 +124,17 @@ class ImplicitEuler(Integrator):
     def step(self, state, control, dt: float) -> StepReport:
         if self.max_strain_change <= 0.0:
             return self._step(state, control, dt, check=False)
-        # Substeps after a rejected one are taken halved as often as it needed; two clean
-        # substeps in a row double them again, within the step as across steps (a failed
-        # attempt costs a whole solve, and so does a substep smaller than it need be). The
-        # step is counted in units of its smallest substep, dt / 2^max_halvings, so the
-        # substeps add up to dt exactly.
-        unit = dt / 2 ** self.max_halvings
-        left = 2 ** self.max_halvings
+        # The step is taken in substeps of dt / 2^level, counted in units of the smallest,
+        # dt / 2^max_halvings, so that they add up to dt exactly. A substep whose strain grew
+        # by g > L (L = max_strain_change) is undone and retried k levels finer, k the
+        # halvings that bring g under L if the growth is proportional to the substep (as it
+        # is at an impact: 58, 31 and 15 % for 1/30, 1/60 and 1/120 s at N = 128), k =
+        # ⌈log₂(g/L)⌉, at least 1. The substeps after it stay as fine, within the step as
+        # across steps, and two clean ones in a row double them again. Every failed attempt
+        # costs a solve, and so does a substep smaller than it need be.
+        top = self.max_halvings
+        unit = dt / 2 ** top
+        left = 2 ** top
         if self.phase_times is not None:  # the copies that undo a step are "other" time
             self.phase_times.start()
             self._timing_started = True
@@ -136,19 +142,25 @@ class ImplicitEuler(Integrator):
         try:
             while left > 0:
                 level = self._level
-                units = min(2 ** (self.max_halvings - level), left)
-                before = self.halvings
-                reports.append(self._controlled(state, control, units * unit,
-                                                self.max_halvings - level))
-                left -= units
-                if self.halvings > before:
-                    self._level = min(level + 1, self.max_halvings)
+                units = min(2 ** (top - level), left)
+                check = level < top
+                if check:
+                    self._keep(state)
+                rep = self._step(state, control, units * unit, check=check)
+                if rep is None:
+                    self.halvings += 1
+                    self._undo(state)
+                    g = self._growth / self.max_strain_change
+                    need = math.ceil(math.log2(g)) if math.isfinite(g) else top
+                    self._level = min(level + max(need, 1), top)
                     self._clean = 0
-                else:
-                    self._clean += 1
-                    if level > 0 and self._clean >= 2:
-                        self._level = level - 1
-                        self._clean = 0
+                    continue
+                reports.append(rep)
+                left -= units
+                self._clean += 1
+                if level > 0 and self._clean >= 2:
+                    self._level = level - 1
+                    self._clean = 0
         finally:
             self._timing_started = False
         self._lap("other")
@@ -158,18 +170,6 @@ class ImplicitEuler(Integrator):
         """Forget the step-size control's history (a scene restarted from its start)."""
         self._level = 0
         self._clean = 0
-
-    def _controlled(self, state, control, dt: float, halvings: int) -> StepReport:
-        """A step of dt, or two of dt/2 (recursively) when it changed a strain too much."""
-        if halvings > 0:
-            self._keep(state)
-        rep = self._step(state, control, dt, check=halvings > 0)
-        if rep is not None:
-            return rep
-        self.halvings += 1
-        self._undo(state)
-        return _merged([self._controlled(state, control, 0.5 * dt, halvings - 1)
-                        for _ in range(2)], dt)
 
     def _keep(self, state) -> None:
         """Keep what a step changes before the colliders respond, besides x (which _before
@@ -203,7 +203,8 @@ class ImplicitEuler(Integrator):
 
     def _step(self, state, control, dt: float, *, check: bool) -> StepReport | None:
         """One linearised step; None (nothing responded yet) when ``check`` finds a thread's
-        strain changed by more than ``max_strain_change``."""
+        strain changed by more than ``max_strain_change`` (the change is left in
+        ``self._growth`` [-])."""
         self._before(state, dt)
         self.assemble(state, control, dt)
         if not self.warm_start:
@@ -214,10 +215,11 @@ class ImplicitEuler(Integrator):
                              absolute_tolerance=atol, positions=state.x)
         self._lap("solve")
         self._integrate(state.x, state.v, state.dv, dt)
-        if check and (self.model.stretch.max_strain_change(state.x, state.x_prev)
-                      > self.max_strain_change):
-            self._lap("other")
-            return None
+        if check:
+            self._growth = self.model.stretch.max_strain_change(state.x, state.x_prev)
+            if not self._growth <= self.max_strain_change:  # NaN fails too
+                self._lap("other")
+                return None
         self._after(state, dt)
         status = "ok" if rep.converged else "cg-not-converged"
         if not math.isfinite(rep.residual):
