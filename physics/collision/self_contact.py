@@ -263,25 +263,23 @@ class SelfContact:
         return c0, ext, (ext <= MAX_CELL_SPAN).all()
 
     @ti.func
-    def _count_in_cells(self, c0, ext):
-        """One more item in the bucket of every cell of the range (nested loops: no
-        divisions to find the cells)."""
-        for iz in range(ext[2]):
-            for iy in range(ext[1]):
-                for ix in range(ext[0]):
-                    ti.atomic_add(self.t_fill[_hash(c0 + ti.Vector([ix, iy, iz]), self.mask)], 1)
-
-    @ti.func
-    def _list_in_cells(self, t, c0, ext):
-        """Triangle t into the bucket of every cell of the range (call serially, after
-        :meth:`_count_in_cells` and :meth:`_bucket_starts`)."""
+    def _in_cells(self, t, c0, ext, what: ti.template()):
+        """For the bucket h of every cell of the range (nested loops: no divisions to find
+        the cells): ``"count"`` one more item in t_fill[h]; ``"list"`` triangle t into the
+        bucket's next slot of t_items (call serially, after counting and
+        :meth:`_bucket_starts`); ``"mark"`` b_moved[h] = 1 (the guard's moved buckets)."""
         for iz in range(ext[2]):
             for iy in range(ext[1]):
                 for ix in range(ext[0]):
                     h = _hash(c0 + ti.Vector([ix, iy, iz]), self.mask)
-                    slot = self.t_fill[h]
-                    self.t_fill[h] = slot + 1
-                    self.t_items[slot] = t
+                    if ti.static(what == "count"):
+                        ti.atomic_add(self.t_fill[h], 1)
+                    elif ti.static(what == "list"):
+                        slot = self.t_fill[h]
+                        self.t_fill[h] = slot + 1
+                        self.t_items[slot] = t
+                    else:
+                        self.b_moved[h] = 1
 
     @ti.kernel
     def _build_triangles(self, x: ti.template(), x_prev: ti.template()):
@@ -324,7 +322,7 @@ class SelfContact:
             self.t_hi[t] = hi + SLACK
             first, ext, small = self._box_cells(t, 0.0)
             if small:
-                self._count_in_cells(first, ext)
+                self._in_cells(t, first, ext, "count")
             else:
                 cen = (a + b + c) / 3.0 - w
                 ti.atomic_max(self.reach[None], ti.max(hi - cen, cen - lo))  # order-free
@@ -338,7 +336,7 @@ class SelfContact:
         for t in range(self.tri_count):
             first, ext, small = self._box_cells(t, 0.0)
             if small:
-                self._list_in_cells(t, first, ext)
+                self._in_cells(t, first, ext, "list")
             else:
                 h = self.g_key[t]
                 slot = self.g_fill[h]
@@ -362,14 +360,14 @@ class SelfContact:
             self.t_hi[t] = ti.max(ti.max(a, b), c)
             first, ext, small = self._box_cells(t, self.min_distance)
             if small:
-                self._count_in_cells(first, ext)
+                self._in_cells(t, first, ext, "count")
         self._bucket_starts(self.t_start, self.t_fill, self.table)
         large = 0
         ti.loop_config(serialize=True)  # every bucket lists its triangles in index order
         for t in range(self.tri_count):
             first, ext, small = self._box_cells(t, self.min_distance)
             if small:
-                self._list_in_cells(t, first, ext)
+                self._in_cells(t, first, ext, "list")
             else:
                 self.t_large[large] = t
                 large += 1
@@ -598,14 +596,6 @@ class SelfContact:
 
     # -- crossing guard (collider interface) ------------------------------------------------------
     @ti.func
-    def _mark_moved(self, first, ext):
-        """b_moved = 1 for the bucket of every cell of the range."""
-        for iz in range(ext[2]):
-            for iy in range(ext[1]):
-                for ix in range(ext[0]):
-                    self.b_moved[_hash(first + ti.Vector([ix, iy, iz]), self.mask)] = 1
-
-    @ti.func
     def _scan(self, i, c0, ext, count, start: ti.template(), items: ti.template(),
               x: ti.template(), x_prev: ti.template(), plo, phi, retest, best_t, best_n,
               best_s1, best_side, best_tri):
@@ -682,7 +672,7 @@ class SelfContact:
             if moved != 0:  # b_moved gets the same value from every writer
                 first, ext, small = self._box_cells(t, 0.0)
                 if small:
-                    self._mark_moved(first, ext)
+                    self._in_cells(t, first, ext, "mark")
                 else:
                     self.b_moved[self.g_key[t]] = 1
         found = 0
