@@ -3,7 +3,8 @@
 Solves A Δv = b for a :class:`physics.linalg.bsr.BlockSparseMatrix` where each particle's
 velocity change is filtered by S_i: identity (free), I − nnᵀ (contact along normal n) or 0
 (pinned) — Baraff & Witkin 1998, "Large steps in cloth simulation", §5.3 (modified PCG).
-Stops when ‖S(b − AΔv)‖ ≤ tol·‖S b‖ or at the iteration cap; reports both.
+Stops when ‖S(b − AΔv)‖ ≤ tol·‖S b‖, at the iteration cap, or when the residual has grown
+DIVERGENCE-fold (squared) over its smallest (rounding has taken over); reports which.
 All vectors live in fields allocated once; reductions accumulate in float64. On a CPU backend
 the whole solve is one kernel launch (serial loops); elsewhere each iteration is one launch
 of parallel loops.
@@ -19,8 +20,14 @@ from physics.linalg.backend import on_cpu
 from physics.linalg.filter import apply_filter
 
 # Slots of the scalar field.
-DELTA, DELTA_OLD, CQ, RR, BB, TOL2, DONE, ITERS, ALPHA, BETA = range(10)
-SCALAR_COUNT = 10
+DELTA, DELTA_OLD, CQ, RR, BB, TOL2, DONE, ITERS, ALPHA, BETA, RR_MIN = range(11)
+SCALAR_COUNT = 11
+#: A solve stops (DONE = 3, not converged) once ‖r‖² exceeds this many times its smallest value
+#: so far: rounding has taken over. (In float32 at the physics default tolerance, 1e-5, a
+#: contact scene's residual reached its floor, 1.4e-5 of ‖b‖, in two iterations, then grew,
+#: the recursive residual no longer orthogonal, to 1e+25 in 40 and NaN by 80; in float64 PCG
+#: residuals do not grow so far.)
+DIVERGENCE = 1e4
 CHECK_EVERY = 4  # iterations between reads of the residual from Python (at first)
 MAX_CHECK_EVERY = 16  # ... and at most, for long solves
 # "jacobi": inverse of the diagonal entries; "block-jacobi": inverse of each particle's 3×3
@@ -146,6 +153,7 @@ class PCGSolver:
                 self.s[i] = s
                 self.c[i] = s
                 self.scalars[DELTA] += ti.cast(self.r[i].dot(s), ti.f64)
+        self.scalars[RR_MIN] = self.scalars[RR]
 
     @ti.kernel
     def _iterate(self, A: ti.template(), x: ti.template(), kind: ti.template(),
@@ -195,7 +203,7 @@ class PCGSolver:
             self.q[i] = qi
             self.scalars[CQ] += ti.cast(self.c[i].dot(qi), ti.f64)
         if m > 0:
-            if self.scalars[CQ] <= 0.0:  # not positive definite along c: stop
+            if not self.scalars[CQ] > 0.0:  # not positive definite along c (or NaN): stop
                 self.scalars[DONE] = 2.0
             else:
                 self.scalars[ALPHA] = self.scalars[DELTA] / self.scalars[CQ]
@@ -214,9 +222,9 @@ class PCGSolver:
                 self.s[i] = s
                 self.scalars[DELTA] += ti.cast(r.dot(s), ti.f64)
             self.scalars[RR] += ti.cast(r.dot(r), ti.f64)
+        if m2 > 0:
+            self._stop_test()
         if ti.static(self.use_lines):
-            if m2 > 0 and self.scalars[RR] <= self.scalars[TOL2]:
-                self.scalars[DONE] = 1.0
             live = self.scalars[DONE] == 0.0
             self.lines.sweep(self.r, kind, normal, self.lines.line_count if live else 0)
             if ti.static(self.use_coarse):
@@ -230,15 +238,24 @@ class PCGSolver:
                 self.scalars[DELTA] += ti.cast(self.r[i].dot(s), ti.f64)
             if m2 > 0:
                 self.scalars[BETA] = self.scalars[DELTA] / self.scalars[DELTA_OLD]
-        elif m2 > 0:
-            if self.scalars[RR] <= self.scalars[TOL2]:
-                self.scalars[DONE] = 1.0
-            else:
-                self.scalars[BETA] = self.scalars[DELTA] / self.scalars[DELTA_OLD]
+        elif m2 > 0 and self.scalars[DONE] == 0.0:
+            self.scalars[BETA] = self.scalars[DELTA] / self.scalars[DELTA_OLD]
         m3 = self.n if self.scalars[DONE] == 0.0 else 0
         beta = ti.cast(self.scalars[BETA], float)
         for i in range(m3):
             self.c[i] = apply_filter(kind[i], normal[i], self.s[i] + beta * self.c[i])
+
+    @ti.func
+    def _stop_test(self):
+        """After an iteration's residual: DONE = 1 at the tolerance, 3 once ‖r‖² has grown
+        DIVERGENCE-fold over its smallest so far (or is NaN); else keep the smallest."""
+        rr = self.scalars[RR]
+        if rr <= self.scalars[TOL2]:
+            self.scalars[DONE] = 1.0
+        elif not rr <= DIVERGENCE * self.scalars[RR_MIN]:
+            self.scalars[DONE] = 3.0
+        else:
+            self.scalars[RR_MIN] = ti.min(self.scalars[RR_MIN], rr)
 
     @ti.kernel
     def _apply(self, kind: ti.template(), normal: ti.template(), pos: ti.template()):

@@ -102,6 +102,24 @@ def test_pcg_converges_to_the_block_jacobi_solution(small, name):
     assert np.abs(state.dv.to_numpy() - ref).max() <= 1e-6 * np.abs(ref).max()
 
 
+@pytest.mark.parametrize("name", ("block-jacobi", "two-level"))
+def test_an_unreachable_tolerance_stops_with_the_solution(small, name):
+    """Asked for a relative residual of 1e-30, far below float64 rounding, the solve stops
+    once rounding takes over (the residual grows again) and keeps its solution: left to run
+    to the cap, the recursive residual grew without bound and the velocities went to NaN."""
+    model, state, ref_integ = small
+    args = (model.system, state.dv, state.cons_kind, state.cons_normal)
+    state.dv.fill(0.0)
+    assert ref_integ.pcg.solve(*args, positions=state.x).converged
+    ref = state.dv.to_numpy()
+    state.dv.fill(0.0)
+    rep = _solver(model, name, tolerance=1e-30, max_iterations=3000).pcg.solve(
+        *args, positions=state.x)
+    assert not rep.converged and rep.iterations < 3000
+    assert rep.residual < 1e-12
+    assert np.abs(state.dv.to_numpy() - ref).max() <= 1e-6 * np.abs(ref).max()
+
+
 def test_fewer_iterations_on_a_stiff_cloth():
     """32×32 particles over 1 m, h = 1/60 s (stiff threads against light particles): the line
     solves take the thread couplings exactly, the coarse level the motions of whole patches."""
