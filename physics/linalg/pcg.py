@@ -22,11 +22,12 @@ from physics.linalg.filter import apply_filter
 # Slots of the scalar field.
 DELTA, DELTA_OLD, CQ, RR, BB, TOL2, DONE, ITERS, ALPHA, BETA, RR_MIN = range(11)
 SCALAR_COUNT = 11
-#: A solve stops (DONE = 3, not converged) once ‖r‖² exceeds this many times its smallest value
-#: so far: rounding has taken over. (In float32 at the physics default tolerance, 1e-5, a
-#: contact scene's residual reached its floor, 1.4e-5 of ‖b‖, in two iterations, then grew,
-#: the recursive residual no longer orthogonal, to 1e+25 in 40 and NaN by 80; in float64 PCG
-#: residuals do not grow so far.)
+#: A solve stops (DONE = 3, not converged, with its last iterate) once ‖r‖² exceeds this many
+#: times its smallest value so far: rounding has taken over. (In float32 at the physics default
+#: tolerance, 1e-5, a contact scene's residual reached its floor, 1.4e-5 of ‖b‖, in two
+#: iterations, then grew, the recursive residual no longer orthogonal, to 1e+25 in 40 and NaN
+#: by 80; float64 does the same when asked for less than its own floor, about 1e-15. Above the
+#: floor PCG's residual does not grow this far.)
 DIVERGENCE = 1e4
 CHECK_EVERY = 4  # iterations between reads of the residual from Python (at first)
 MAX_CHECK_EVERY = 16  # ... and at most, for long solves
