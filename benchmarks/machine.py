@@ -44,7 +44,7 @@ def _median_s(ti, run, repeat: int, before=None) -> float:
     return statistics.median(times)
 
 
-def _measure(threads: int, what: str, repeat: int):
+def _measure(threads: int, what: str, repeat: int) -> float | dict:
     """The figure ``what`` in this process, Taichi on ``threads`` CPU threads."""
     import taichi as ti
 
@@ -100,7 +100,7 @@ def _measure(threads: int, what: str, repeat: int):
             "serial": 1e6 * _median_s(ti, serialised, repeat)}
 
 
-def probe(threads: int, what: str, repeat: int):
+def probe(threads: int, what: str, repeat: int) -> float | dict:
     """One measurement in a fresh process (this script with ``--probe``); its figure."""
     cmd = [sys.executable, __file__, "--probe", str(threads), what, "--repeat", str(repeat)]
     done = subprocess.run(cmd, capture_output=True, text=True)
