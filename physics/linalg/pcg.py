@@ -3,8 +3,8 @@
 Solves A Δv = b for a :class:`physics.linalg.bsr.BlockSparseMatrix` where each particle's
 velocity change is filtered by S_i: identity (free), I − nnᵀ (contact along normal n) or 0
 (pinned) — Baraff & Witkin 1998, "Large steps in cloth simulation", §5.3 (modified PCG).
-Stops when ‖S(b − AΔv)‖ ≤ tol·‖S b‖, at the iteration cap, or when the residual has grown
-DIVERGENCE-fold (squared) over its smallest (rounding has taken over); reports which.
+Stops when ‖S(b − AΔv)‖ ≤ tol·‖S b‖, at the iteration cap, or when rounding has taken over
+(the residual, once near the float type's floor, has grown DIVERGENCE-fold squared).
 All vectors live in fields allocated once; reductions accumulate in float64. On a CPU backend
 the whole solve is one kernel launch (serial loops); elsewhere each iteration is one launch
 of parallel loops.
@@ -20,15 +20,18 @@ from physics.linalg.backend import on_cpu
 from physics.linalg.filter import apply_filter
 
 # Slots of the scalar field.
-DELTA, DELTA_OLD, CQ, RR, BB, TOL2, DONE, ITERS, ALPHA, BETA, RR_MIN = range(11)
-SCALAR_COUNT = 11
-#: A solve stops (DONE = 3, not converged, with its last iterate) once ‖r‖² exceeds this many
-#: times its smallest value so far: rounding has taken over. (In float32 at the physics default
-#: tolerance, 1e-5, a contact scene's residual reached its floor, 1.4e-5 of ‖b‖, in two
-#: iterations, then grew, the recursive residual no longer orthogonal, to 1e+25 in 40 and NaN
-#: by 80; float64 does the same when asked for less than its own floor, about 1e-15. Above the
-#: floor PCG's residual does not grow this far.)
+DELTA, DELTA_OLD, CQ, RR, BB, TOL2, DONE, ITERS, ALPHA, BETA, RR_MIN, FLOOR2 = range(12)
+SCALAR_COUNT = 12
+#: A solve stops (DONE = 3, not converged, with its last iterate) once rounding has taken
+#: over: its smallest ‖r‖ so far is within FLOOR·ε·‖S b‖ (ε of the field type) and ‖r‖² has
+#: grown DIVERGENCE-fold over it since. (In float32 at the physics default tolerance, 1e-5, a
+#: contact scene's residual reached its floor, 1.4e-5 of ‖b‖, in two iterations, then grew, the
+#: recursive residual no longer orthogonal, to 1e+25 in 40 and NaN by 80; float64 does the
+#: same when asked for less than its own floor, about 1e-15.) Above the floor the residual's
+#: norm is not monotone in PCG and may grow as much: a 4-particle patch landing on a slope
+#: went from 5e-7 to 7e-5 of ‖b‖ in its second iteration, and converged.
 DIVERGENCE = 1e4
+FLOOR = 1e3
 CHECK_EVERY = 4  # iterations between reads of the residual from Python (at first)
 MAX_CHECK_EVERY = 16  # ... and at most, for long solves
 # "jacobi": inverse of the diagonal entries; "block-jacobi": inverse of each particle's 3×3
@@ -248,15 +251,17 @@ class PCGSolver:
 
     @ti.func
     def _stop_test(self):
-        """After an iteration's residual: DONE = 1 at the tolerance, 3 once ‖r‖² has grown
-        DIVERGENCE-fold over its smallest so far (or is NaN); else keep the smallest."""
+        """After an iteration's residual: DONE = 1 at the tolerance; 3 once the smallest ‖r‖²
+        so far is at the rounding floor (FLOOR2) and ‖r‖² has grown DIVERGENCE-fold over it,
+        or ‖r‖² is NaN; else keep the smallest."""
         rr = self.scalars[RR]
+        low = self.scalars[RR_MIN]
         if rr <= self.scalars[TOL2]:
             self.scalars[DONE] = 1.0
-        elif not rr <= DIVERGENCE * self.scalars[RR_MIN]:
+        elif rr != rr or (low <= self.scalars[FLOOR2] and rr > DIVERGENCE * low):
             self.scalars[DONE] = 3.0
         else:
-            self.scalars[RR_MIN] = ti.min(self.scalars[RR_MIN], rr)
+            self.scalars[RR_MIN] = ti.min(low, rr)
 
     @ti.kernel
     def _apply(self, kind: ti.template(), normal: ti.template(), pos: ti.template()):
@@ -294,8 +299,9 @@ class PCGSolver:
         return self.s.to_numpy()
 
     @ti.kernel
-    def _set_tolerance(self, tol2: ti.f64):
+    def _set_tolerance(self, tol2: ti.f64, floor2: ti.f64):
         self.scalars[TOL2] = tol2
+        self.scalars[FLOOR2] = floor2
         self.scalars[DONE] = 0.0
 
     @ti.kernel
@@ -332,7 +338,8 @@ class PCGSolver:
         if bb == 0.0:
             return SolveReport(0, 0.0, True)
         tol2 = max(self.tolerance ** 2 * bb, absolute_tolerance ** 2)
-        self._set_tolerance(tol2)
+        eps = float(np.finfo(np.float32 if self.r.dtype == ti.f32 else np.float64).eps)
+        self._set_tolerance(tol2, (FLOOR * eps) ** 2 * bb)
         rr = self.scalars[RR]
         it = 0
         done = rr <= tol2
