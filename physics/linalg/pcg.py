@@ -96,6 +96,9 @@ class PCGSolver:
         self.qx = ti.Vector.field(3, float, n)  # the extra terms' product (A_extra p)
         self.inv_diag = ti.Matrix.field(3, 3, float, n)
         self.scalars = ti.field(ti.f64, SCALAR_COUNT)
+        # (FLOOR·ε)² of the vectors' float type: the rounding floor of ‖r‖² / ‖S b‖²
+        eps = float(np.finfo(np.float32 if self.r.dtype == ti.f32 else np.float64).eps)
+        self._floor2 = (FLOOR * eps) ** 2
         # Implicit terms whose couplings change every step: objects with matvec_add(p, y),
         # y += (term) p, called before every iteration's launch; a term that also has the
         # ti.func ``row_gather(i, p)`` (its row i of the product, a gather) is instead fused
@@ -207,7 +210,9 @@ class PCGSolver:
             self.q[i] = qi
             self.scalars[CQ] += ti.cast(self.c[i].dot(qi), ti.f64)
         if m > 0:
-            if not self.scalars[CQ] > 0.0:  # not positive definite along c (or NaN): stop
+            # not positive definite along c, or NaN (written so: fast math folds NaN tests
+            # such as x != x, not this comparison): stop
+            if not self.scalars[CQ] > 0.0:
                 self.scalars[DONE] = 2.0
             else:
                 self.scalars[ALPHA] = self.scalars[DELTA] / self.scalars[CQ]
@@ -252,13 +257,14 @@ class PCGSolver:
     @ti.func
     def _stop_test(self):
         """After an iteration's residual: DONE = 1 at the tolerance; 3 once the smallest ‖r‖²
-        so far is at the rounding floor (FLOOR2) and ‖r‖² has grown DIVERGENCE-fold over it,
-        or ‖r‖² is NaN; else keep the smallest."""
+        so far is at the rounding floor (FLOOR2) and ‖r‖² has grown DIVERGENCE-fold over it;
+        else keep the smallest. (A NaN residual is left to the next iteration's c·q test:
+        Taichi compiles with fast math, under which ``rr != rr`` folds to False.)"""
         rr = self.scalars[RR]
         low = self.scalars[RR_MIN]
         if rr <= self.scalars[TOL2]:
             self.scalars[DONE] = 1.0
-        elif rr != rr or (low <= self.scalars[FLOOR2] and rr > DIVERGENCE * low):
+        elif low <= self.scalars[FLOOR2] and rr > DIVERGENCE * low:
             self.scalars[DONE] = 3.0
         else:
             self.scalars[RR_MIN] = ti.min(low, rr)
@@ -338,8 +344,7 @@ class PCGSolver:
         if bb == 0.0:
             return SolveReport(0, 0.0, True)
         tol2 = max(self.tolerance ** 2 * bb, absolute_tolerance ** 2)
-        eps = float(np.finfo(np.float32 if self.r.dtype == ti.f32 else np.float64).eps)
-        self._set_tolerance(tol2, (FLOOR * eps) ** 2 * bb)
+        self._set_tolerance(tol2, self._floor2 * bb)
         rr = self.scalars[RR]
         it = 0
         done = rr <= tol2
