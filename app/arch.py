@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import os
 import sys
 
 import taichi as ti
 
+from app.compile_positions import memoise_source_positions
 from app.errors import UserError
 
 ARCH_CHOICES = ("cpu", "cuda", "vulkan", "auto")
 _initialised: str | None = None
+FAST_COMPILE_ENV = "DRAPESIM_FAST_COMPILE"
+"""Environment variable: ``1`` compiles kernels as ``fast_compile=True`` does."""
 
 
 def init_taichi(arch: str = "cpu", *, precision: str = "f64", verbose: bool = False,
@@ -32,7 +36,9 @@ def init_taichi(arch: str = "cpu", *, precision: str = "f64", verbose: bool = Fa
     fast_compile : bool
         Skip Taichi's own IR optimisation passes (``advanced_optimization=False``; LLVM still
         optimises): kernels compile in about half the time. For runs that compile more than
-        they compute (the unit tests build many small models, each compiled anew).
+        they compute (the unit tests build many small models, each compiled anew). The
+        environment variable ``DRAPESIM_FAST_COMPILE=1`` turns it on too (the tests set it
+        for the ``drapesim`` commands they start).
 
     Returns
     -------
@@ -46,6 +52,7 @@ def init_taichi(arch: str = "cpu", *, precision: str = "f64", verbose: bool = Fa
         raise UserError(f"unknown precision {precision!r}; choose f32 or f64")
     if _initialised is not None:
         return _initialised
+    memoise_source_positions()
     fp = ti.f64 if precision == "f64" else ti.f32
     log_level = ti.INFO if verbose else ti.WARN
     candidates = {"cpu": [ti.cpu], "cuda": [ti.cuda], "vulkan": [ti.vulkan]}
@@ -63,7 +70,7 @@ def init_taichi(arch: str = "cpu", *, precision: str = "f64", verbose: bool = Fa
         print("drapesim: info: no GPU backend available, using the CPU", file=sys.stderr)
         arch = "cpu"
     extra = {"cpu_max_num_threads": 1} if deterministic and arch == "cpu" else {}
-    if fast_compile:
+    if fast_compile or os.environ.get(FAST_COMPILE_ENV) == "1":
         extra["advanced_optimization"] = False
     ti.init(arch=candidates[arch][0], default_fp=fp, log_level=log_level, offline_cache=True,
             **extra)

@@ -7,7 +7,9 @@ chaotic enough for that to change its outcome). ``DRAPESIM_TEST_THREADS=all`` us
 Kernels are compiled without Taichi's own IR optimisations (``fast_compile``): the tests build
 many small models and compile each anew, and this halves the compile time (a unit test of the
 integrators took 42 s cold, 18 s so) while the kernels ran as fast in a profile of the
-viewer's loop; ``DRAPESIM_TEST_COMPILE=full`` compiles as ``drapesim`` does.
+viewer's loop; the ``drapesim`` commands the tests start compile so too (the environment
+variable ``DRAPESIM_FAST_COMPILE=1``). ``DRAPESIM_TEST_COMPILE=full`` compiles as ``drapesim``
+does by default, in the tests and in the commands they start.
 """
 
 import os
@@ -15,16 +17,21 @@ from pathlib import Path
 
 import pytest
 
-from app.arch import init_taichi
+from app.arch import FAST_COMPILE_ENV, init_taichi
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 
 
 def pytest_configure(config):
+    fast = os.environ.get("DRAPESIM_TEST_COMPILE", "fast") == "fast"
+    if fast:  # the drapesim commands the tests start compile fast too
+        os.environ[FAST_COMPILE_ENV] = "1"
+    else:
+        os.environ.pop(FAST_COMPILE_ENV, None)
     init_taichi(os.environ.get("DRAPESIM_TEST_ARCH", "cpu"),
                 precision=os.environ.get("DRAPESIM_TEST_PRECISION", "f64"),
                 deterministic=os.environ.get("DRAPESIM_TEST_THREADS", "1") != "all",
-                fast_compile=os.environ.get("DRAPESIM_TEST_COMPILE", "fast") == "fast")
+                fast_compile=fast)
 
 
 @pytest.fixture(scope="session")
