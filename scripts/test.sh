@@ -13,6 +13,7 @@ trap 'rm -rf "$LOGS"' EXIT
 
 # group name | pytest arguments
 HEAVY=(tests/app/test_pipeline.py tests/app/test_pipeline_garments.py)
+GARMENT_RUNS=(tests/app/test_pipeline_garments.py)
 SEWING=(tests/app/test_garmentcode_sewing.py)
 # (wall times on this 2-core machine on a slow day, 2026-12-18, one thread each: pipeline
 # 16.0 min, GarmentCode sewing 5.6, garments 3.6, app 5.4, collision 2.8, lab 3.4, physics
@@ -28,7 +29,8 @@ SEWING=(tests/app/test_garmentcode_sewing.py)
 # collision in lane A).
 PHYSICS_B=(tests/physics/forces tests/physics/test_sewing.py tests/physics/test_sewing_closure.py)
 lane_a=(
-    "pipeline|${HEAVY[*]}"
+    "pipeline|${GARMENT_RUNS[*]}"
+    "pipeline-short|tests/app/test_pipeline.py"
     "physics-forces-sewing|${PHYSICS_B[*]}"
 )
 lane_b=(

@@ -14,7 +14,7 @@ import pytest
 from app.pipeline import run_scene
 from app.run_output import load_run
 from app.scene import Scene
-from garments.drafts import list_garments
+from garments.drafts import default_variant, list_garments
 
 SPACING = 0.03  # [m] coarse, as the issue allows
 
@@ -22,6 +22,7 @@ _RUNS: dict = {}
 
 
 def _run(tmp_path_factory, garment: str, variant: str | None, cross: bool = True):
+    variant = variant or default_variant(garment)  # one run of the default, however named
     key = (garment, variant, cross)
     if key not in _RUNS:
         scene = Scene()
