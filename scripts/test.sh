@@ -27,25 +27,30 @@ SEWING=(tests/app/test_garmentcode_sewing.py)
 # 14:40, physics-forces-sewing 3:39, GarmentCode sewing 5:53 (lane A 24.2 min); garments
 # 3:42, app 5:13, lab 7:55, physics 5:29, collision 3:14 (lane B 25.6; it was 28.3 with
 # collision in lane A).
+# Later that day, with Taichi's source-position texts memoised (app/compile_positions.py), the
+# short pipeline runs in a group of their own compiling fast and the default dress run shared
+# (a slow hour): pipeline 6:57, pipeline-short 2:30, physics-forces-sewing 2:52, GarmentCode
+# sewing 5:17 (lane A 17.6 min); garments 3:54, app 3:48, lab 6:47, physics 4:20, collision
+# 3:19 (lane B 22.1): collision moved to lane A (20.9 against 18.8).
 PHYSICS_B=(tests/physics/forces tests/physics/test_sewing.py tests/physics/test_sewing_closure.py)
 lane_a=(
     "pipeline|${GARMENT_RUNS[*]}"
     "pipeline-short|tests/app/test_pipeline.py"
     "physics-forces-sewing|${PHYSICS_B[*]}"
+    "collision|tests/physics/collision"
 )
 lane_b=(
     "garments|tests/garments"
     "app|tests/app $(printf -- '--ignore=%s ' "${HEAVY[@]}" "${SEWING[@]}")"
     "lab|tests/physics/lab"
     "physics|tests/physics --ignore=tests/physics/collision --ignore=tests/physics/lab $(printf -- '--ignore=%s ' "${PHYSICS_B[@]}")"
-    "collision|tests/physics/collision"
 )
-# the GarmentCode sewing runs join the shorter lane when they exist
+# the GarmentCode sewing runs (lane A) when they exist
 if [ -e "${SEWING[0]}" ]; then lane_a+=("garmentcode-sewing|${SEWING[*]}"); fi
 
 # Groups whose garment runs were validated with fully optimised kernels compile as drapesim
-# does (a chaotic run's outcome can depend on the last bit; their time is in the stepping, not
-# in compiling); the unit-test groups compile fast (tests/conftest.py).
+# does (a chaotic run's outcome can depend on the last bit); the unit-test groups compile fast
+# (tests/conftest.py), and so do the drapesim commands they start (DRAPESIM_FAST_COMPILE).
 FULL_COMPILE=" pipeline garmentcode-sewing "
 
 run_lane() {
