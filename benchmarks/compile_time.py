@@ -1,0 +1,99 @@
+"""Kernel compile time: what a fresh model costs before its first step, per compile setting.
+
+Every model instance compiles its kernels anew (Taichi specialises each kernel on the
+instance's fields), so a program that builds many small models — the test suite — spends
+most of its time compiling. This builds a small pinned cloth (4×4 particles) with the
+implicit integrator, ``--models`` times in one process, and times each model from its
+construction to the end of its first step (everything compiled), then the step itself once
+warm. Each setting runs in its own process; settings take turns, ``--rounds`` times:
+
+* ``full`` / ``fast``: Taichi's IR optimisations on / off (``fast_compile``), and
+* ``+memo`` / ``-memo``: with or without :mod:`app.compile_positions` (Taichi's per-node
+  source-position texts formatted once).
+
+Usage::
+
+    .venv/bin/python benchmarks/compile_time.py [--models 3] [--rounds 2]
+"""
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+SETTINGS = [("full", False), ("full", True), ("fast", False), ("fast", True)]
+
+
+def child(mode: str, memo: bool, models: int) -> None:
+    """Build and step ``models`` small cloths; print one JSON line of timings [s]."""
+    sys.path.insert(0, str(REPO))
+    import taichi as ti
+
+    from app.compile_positions import memoise_source_positions
+
+    if memo:
+        memoise_source_positions()
+    extra = {"advanced_optimization": False} if mode == "fast" else {}
+    ti.init(arch=ti.cpu, default_fp=ti.f64, log_level=ti.WARN, offline_cache=False,
+            cpu_max_num_threads=1, **extra)
+    import numpy as np
+
+    from physics.builder import ClothBuilder, rectangle_grid
+    from physics.control import Control
+    from physics.fabric import get_fabric
+    from physics.integrators import make_integrator
+    from physics.material import Material
+
+    material = Material.from_fabric(get_fabric("cotton"))
+    first = []
+    for _ in range(models):
+        t = time.perf_counter()
+        builder = ClothBuilder(material)
+        rest = rectangle_grid(0.1, 0.1, 4, 4)
+        builder.add_grid(rest, np.stack([rest[:, 0], np.ones(16), rest[:, 1]], 1), (4, 4))
+        builder.pin([0, 3])
+        model = builder.finalize()
+        state, control = model.state(), Control()
+        integrator = make_integrator("implicit", model)
+        integrator.step(state, control, 1e-3)
+        first.append(time.perf_counter() - t)
+    t = time.perf_counter()
+    for _ in range(100):
+        integrator.step(state, control, 1e-3)
+    print(json.dumps({"first": first, "step": (time.perf_counter() - t) / 100}))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--models", type=int, default=3, help="models built per process")
+    parser.add_argument("--rounds", type=int, default=2, help="processes per setting")
+    parser.add_argument("--child", nargs=2, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.child:
+        child(args.child[0], args.child[1] == "memo", args.models)
+        return
+    firsts = {s: [] for s in SETTINGS}
+    steps = {s: [] for s in SETTINGS}
+    for r in range(args.rounds):
+        for mode, memo in SETTINGS:
+            out = subprocess.run(
+                [sys.executable, __file__, "--models", str(args.models), "--child", mode,
+                 "memo" if memo else "plain"], capture_output=True, text=True, check=True)
+            row = json.loads(out.stdout.strip().splitlines()[-1])
+            firsts[(mode, memo)] += row["first"]
+            steps[(mode, memo)].append(row["step"])
+            print(f"round {r + 1} {mode} {'+memo' if memo else '-memo'}: model to first "
+                  f"step {' '.join(f'{t:.2f}' for t in row['first'])} s", flush=True)
+    print("\nsetting      model to first step [s, median]   warm step [ms, median]")
+    for mode, memo in SETTINGS:
+        label = f"{mode} {'+memo' if memo else '-memo'}"
+        print(f"{label:<12} {statistics.median(firsts[(mode, memo)]):>30.2f}"
+              f"   {1e3 * statistics.median(steps[(mode, memo)]):>22.2f}")
+
+
+if __name__ == "__main__":
+    main()
