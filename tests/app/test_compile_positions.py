@@ -63,3 +63,21 @@ def test_a_compile_error_still_names_the_line_and_marks_the_name():
     assert f"line {line}, in _broken" in text
     source, marker = re.search(r"\n(.*no_such_name.*)\n(.*\^+.*)\n", text).groups()
     assert source[marker.index("^"):].startswith("no_such_name")
+
+
+@pytest.mark.parametrize("value, advanced", [("1", False), ("0", True)])
+def test_fast_compile_environment_variable_turns_ir_optimisation_off(value, advanced):
+    """DRAPESIM_FAST_COMPILE=1 (set by the tests for the commands they start) compiles as
+    fast_compile=True does; anything else leaves Taichi's IR optimisations on."""
+    import os
+    import subprocess
+    import sys
+
+    from app.arch import FAST_COMPILE_ENV
+
+    code = ("import taichi as ti; from app.arch import init_taichi; init_taichi('cpu'); "
+            "print(ti.lang.impl.current_cfg().advanced_optimization)")
+    env = {**os.environ, FAST_COMPILE_ENV: value}
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                          text=True, check=True)
+    assert done.stdout.strip().splitlines()[-1] == str(advanced)
