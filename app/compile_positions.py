@@ -24,21 +24,16 @@ _installed = False
 def memoise_source_positions() -> bool:
     """Make Taichi's ``get_pos_info`` look its texts up; returns whether it was installed.
 
-    Idempotent; a no-op (False) on a Taichi whose frontend does not have the method this
-    wraps.
+    Idempotent; a no-op (False) on a Taichi other than 1.7, whose frontend this wraps.
     """
     global _installed
     if _installed:
         return True
     if tuple(ti.__version__[:2]) != (1, 7):
         return False
-    try:
-        from taichi.lang.ast.ast_transformer_utils import ASTTransformerContext
-    except ImportError:
-        return False
-    original = getattr(ASTTransformerContext, "get_pos_info", None)
-    if original is None:
-        return False
+    from taichi.lang.ast.ast_transformer_utils import ASTTransformerContext
+
+    original = ASTTransformerContext.get_pos_info
     texts: dict[tuple, str] = {}
 
     def get_pos_info(self, node) -> str:

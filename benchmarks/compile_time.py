@@ -2,10 +2,11 @@
 
 Every model instance compiles its kernels anew (Taichi specialises each kernel on the
 instance's fields), so a program that builds many small models — the test suite — spends
-most of its time compiling. This builds a small pinned cloth (4×4 particles) with the
-implicit integrator, ``--models`` times in one process, and times each model from its
-construction to the end of its first step (everything compiled), then the step itself once
-warm. Each setting runs in its own process; settings take turns, ``--rounds`` times:
+most of its time compiling. This builds the drop scene of ``drapesim bench drop``
+(:func:`app.bench.drop.build_drop`: implicit integrator, sphere and self contact) at 4×4
+particles, ``--models`` times in one process, and times each model from its construction to
+the end of its first step (everything compiled), then the step itself once warm. Each
+setting runs in its own process; settings take turns, ``--rounds`` times:
 
 * ``full`` / ``fast``: Taichi's IR optimisations on / off (``fast_compile``), and
 * ``+memo`` / ``-memo``: with or without :mod:`app.compile_positions` (Taichi's per-node
@@ -40,25 +41,12 @@ def child(mode: str, memo: bool, models: int) -> None:
     extra = {"advanced_optimization": False} if mode == "fast" else {}
     ti.init(arch=ti.cpu, default_fp=ti.f64, log_level=ti.WARN, offline_cache=False,
             cpu_max_num_threads=1, **extra)
-    import numpy as np
+    from app.bench.drop import build_drop
 
-    from physics.builder import ClothBuilder, rectangle_grid
-    from physics.control import Control
-    from physics.fabric import get_fabric
-    from physics.integrators import make_integrator
-    from physics.material import Material
-
-    material = Material.from_fabric(get_fabric("cotton"))
     first = []
     for _ in range(models):
         t = time.perf_counter()
-        builder = ClothBuilder(material)
-        rest = rectangle_grid(0.1, 0.1, 4, 4)
-        builder.add_grid(rest, np.stack([rest[:, 0], np.ones(16), rest[:, 1]], 1), (4, 4))
-        builder.pin([0, 3])
-        model = builder.finalize()
-        state, control = model.state(), Control()
-        integrator = make_integrator("implicit", model)
+        _, integrator, state, control, _ = build_drop(4)
         integrator.step(state, control, 1e-3)
         first.append(time.perf_counter() - t)
     t = time.perf_counter()

@@ -12,8 +12,8 @@ LOGS=$(mktemp -d)
 trap 'rm -rf "$LOGS"' EXIT
 
 # group name | pytest arguments
-HEAVY=(tests/app/test_pipeline.py tests/app/test_pipeline_garments.py)
 GARMENT_RUNS=(tests/app/test_pipeline_garments.py)
+PIPELINE_SHORT=(tests/app/test_pipeline.py)
 SEWING=(tests/app/test_garmentcode_sewing.py)
 # (wall times on this 2-core machine on a slow day, 2026-12-18, one thread each: pipeline
 # 16.0 min, GarmentCode sewing 5.6, garments 3.6, app 5.4, collision 2.8, lab 3.4, physics
@@ -35,13 +35,13 @@ SEWING=(tests/app/test_garmentcode_sewing.py)
 PHYSICS_B=(tests/physics/forces tests/physics/test_sewing.py tests/physics/test_sewing_closure.py)
 lane_a=(
     "pipeline|${GARMENT_RUNS[*]}"
-    "pipeline-short|tests/app/test_pipeline.py"
+    "pipeline-short|${PIPELINE_SHORT[*]}"
     "physics-forces-sewing|${PHYSICS_B[*]}"
     "collision|tests/physics/collision"
 )
 lane_b=(
     "garments|tests/garments"
-    "app|tests/app $(printf -- '--ignore=%s ' "${HEAVY[@]}" "${SEWING[@]}")"
+    "app|tests/app $(printf -- '--ignore=%s ' "${GARMENT_RUNS[@]}" "${PIPELINE_SHORT[@]}" "${SEWING[@]}")"
     "lab|tests/physics/lab"
     "physics|tests/physics --ignore=tests/physics/collision --ignore=tests/physics/lab $(printf -- '--ignore=%s ' "${PHYSICS_B[@]}")"
 )
