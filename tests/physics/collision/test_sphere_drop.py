@@ -2,9 +2,15 @@
 
 Full size (64×64, 3 s) is benchmarks/drop_sphere_check.py; here 16×16 for 3 s, dropped 3 cm
 off-centre so that only friction keeps it on the sphere: with cotton's friction it settles
-draped and at rest on the sphere's top; without friction the same drop slides off. (2 s was
-enough while every crossing had the KES G; with the shear that follows the tension the slack
-skirt's folds still swing at 1.7 cm/s rms after 2 s.)
+draped and at rest on the sphere's top; without friction the same drop slides off.
+
+The cloth has the KES G at every crossing (``shear_model="constant"``). With the default
+shear that follows the tension it never comes to rest: its edge particles still move at
+5–12 cm/s (the fastest of each half second) from 2.5 s to 15 s, because that shear is not
+conservative (the xfail in tests/physics/forces/test_shear_tension.py); this test passed
+with it only while the fastest particle happened to be slow at the 180th step, and a change
+in the last bits of the arithmetic moved that. With the constant G the fastest particle is
+under 1.8 cm/s from 2.5 s on.
 """
 
 import numpy as np
@@ -19,7 +25,7 @@ RADIUS = 0.25
 N = 16
 STEPS = 180
 OFFSET = 0.03  # the cloth's centre starts this far off the sphere's axis (along x) [m]
-COTTON = Material.from_fabric(get_fabric("cotton"))
+COTTON = Material.from_fabric(get_fabric("cotton"), shear_model="constant")
 _MODEL = []
 
 

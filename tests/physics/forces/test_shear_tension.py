@@ -47,3 +47,59 @@ def test_shear_forces_scale_with_the_warp_tension(tension, scale):
                                atol=1e-9 * np.abs(constant).max())
     f = follows.reshape(-1, 3)
     assert np.abs(f.sum(axis=0)).max() < 1e-9 * np.abs(f).max()
+
+
+def _deformed(x0: np.ndarray, strain: float, angle: float) -> np.ndarray:
+    """x0 stretched along the warp (x) by ``strain``, then sheared by ``angle`` [rad] as in
+    :func:`_sheared_forces` (the crossing angles change by ``angle``, the arms' lengths by
+    the strain alone)."""
+    x = x0.copy()
+    x[:, 0] *= 1.0 + strain
+    x[:, 0] += np.sin(angle) * x0[:, 2]
+    x[:, 2] = x0[:, 2] * np.cos(angle)
+    return x
+
+
+def _loop_work(material) -> tuple[float, float]:
+    """Work [J] of the shear forces around a closed loop of deformations — stretch the warp
+    from a quarter to three quarters of T_G, shear by 0.05 rad, unstretch, unshear — by the
+    midpoint rule, and the work of the shearing leg alone."""
+    b, _ = flat_cloth(material, SIZE, N)
+    model = b.finalize()
+    x0 = model.initial_positions.copy()
+    law = tensile_law(material, "warp")
+    lo, hi = (float(e) for e in strain_at_tension(law, np.array([0.25 * FULL, 0.75 * FULL])))
+    corners = [(lo, 0.0), (hi, 0.0), (hi, 0.05), (lo, 0.05), (lo, 0.0)]
+    steps = 200
+    legs = []
+    for (e0, a0), (e1, a1) in zip(corners[:-1], corners[1:], strict=True):
+        w = 0.0
+        for t0, t1 in zip(np.linspace(0, 1, steps)[:-1], np.linspace(0, 1, steps)[1:],
+                          strict=True):
+            xa = _deformed(x0, e0 + t0 * (e1 - e0), a0 + t0 * (a1 - a0))
+            xb = _deformed(x0, e0 + t1 * (e1 - e0), a0 + t1 * (a1 - a0))
+            f = forces(model.shear, 0.5 * (xa + xb), np.zeros_like(xa))
+            w += float(f @ (xb - xa).ravel())
+        legs.append(w)
+    return sum(legs), abs(legs[1])
+
+
+def test_constant_shear_does_no_work_around_a_closed_loop():
+    """An elastic force has an energy: its work around any closed path of configurations is
+    zero (here to the midpoint rule's error)."""
+    loop, leg = _loop_work(TEST_MATERIAL)
+    assert leg > 0
+    assert abs(loop) < 1e-4 * leg
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "known defect: the tension-following shear scales k by s(T) and leaves out the energy's "
+    "-1/2 k gamma^2 grad s, so it is not conservative: sheared while stretched and released "
+    "while slack, a crossing gives back less than it took, and the reverse loop pumps energy "
+    "in (a draped cloth never comes to rest: tests/physics/collision/test_sphere_drop.py)"))
+def test_tension_shear_does_no_work_around_a_closed_loop():
+    slack = dataclasses.replace(TEST_MATERIAL, shear_reference_tension=FULL,
+                                slack_shear_ratio=0.01)
+    loop, leg = _loop_work(slack)
+    assert leg > 0
+    assert abs(loop) < 1e-4 * leg
