@@ -22,16 +22,24 @@ FULL = FULL_SHEAR_TENSION_SHARE * KES_SHEAR_TENSION  # [N/m], from_fabric's T_G
 SHEAR = 0.01  # [rad]
 
 
+def _deformed(x0: np.ndarray, strain: float, angle: float) -> np.ndarray:
+    """x0 stretched along the warp (x) by ``strain``, then sheared by turning the weft (z)
+    lines through ``angle`` [rad]: the crossing angles change by ``angle``, the arms' lengths
+    by the strain alone."""
+    x = x0.copy()
+    x[:, 0] *= 1.0 + strain
+    x[:, 0] += np.sin(angle) * x0[:, 2]
+    x[:, 2] = x0[:, 2] * np.cos(angle)
+    return x
+
+
 def _sheared_forces(material, tension: float) -> np.ndarray:
     """Shear forces of the cloth stretched along the warp (x) to ``tension`` [N/m], then
     sheared by turning the weft (z) lines through SHEAR: no arm changes its length."""
     b, _ = flat_cloth(material, SIZE, N)
     model = b.finalize()
     strain = float(strain_at_tension(tensile_law(material, "warp"), np.array([tension]))[0])
-    x = model.initial_positions.copy()
-    x[:, 0] *= 1.0 + strain
-    x[:, 0] += np.sin(SHEAR) * x[:, 2]
-    x[:, 2] *= np.cos(SHEAR)
+    x = _deformed(model.initial_positions, strain, SHEAR)
     return forces(model.shear, x, np.zeros_like(x))
 
 
@@ -49,17 +57,6 @@ def test_shear_forces_scale_with_the_warp_tension(tension, scale):
     assert np.abs(f.sum(axis=0)).max() < 1e-9 * np.abs(f).max()
 
 
-def _deformed(x0: np.ndarray, strain: float, angle: float) -> np.ndarray:
-    """x0 stretched along the warp (x) by ``strain``, then sheared by ``angle`` [rad] as in
-    :func:`_sheared_forces` (the crossing angles change by ``angle``, the arms' lengths by
-    the strain alone)."""
-    x = x0.copy()
-    x[:, 0] *= 1.0 + strain
-    x[:, 0] += np.sin(angle) * x0[:, 2]
-    x[:, 2] = x0[:, 2] * np.cos(angle)
-    return x
-
-
 def _loop_work(material) -> tuple[float, float]:
     """Work [J] of the shear forces around a closed loop of deformations — stretch the warp
     from a quarter to three quarters of T_G, shear by 0.05 rad, unstretch, unshear — by the
@@ -70,17 +67,13 @@ def _loop_work(material) -> tuple[float, float]:
     law = tensile_law(material, "warp")
     lo, hi = (float(e) for e in strain_at_tension(law, np.array([0.25 * FULL, 0.75 * FULL])))
     corners = [(lo, 0.0), (hi, 0.0), (hi, 0.05), (lo, 0.05), (lo, 0.0)]
-    steps = 200
     legs = []
     for (e0, a0), (e1, a1) in zip(corners[:-1], corners[1:], strict=True):
-        w = 0.0
-        for t0, t1 in zip(np.linspace(0, 1, steps)[:-1], np.linspace(0, 1, steps)[1:],
-                          strict=True):
-            xa = _deformed(x0, e0 + t0 * (e1 - e0), a0 + t0 * (a1 - a0))
-            xb = _deformed(x0, e0 + t1 * (e1 - e0), a0 + t1 * (a1 - a0))
-            f = forces(model.shear, 0.5 * (xa + xb), np.zeros_like(xa))
-            w += float(f @ (xb - xa).ravel())
-        legs.append(w)
+        path = [_deformed(x0, e0 + t * (e1 - e0), a0 + t * (a1 - a0))
+                for t in np.linspace(0.0, 1.0, 200)]
+        legs.append(sum(float(forces(model.shear, 0.5 * (xa + xb), np.zeros_like(xa))
+                              @ (xb - xa).ravel())
+                        for xa, xb in zip(path[:-1], path[1:], strict=True)))
     return sum(legs), abs(legs[1])
 
 
