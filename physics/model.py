@@ -61,7 +61,7 @@ class ClothModel:
         self.bending = bending
         self.forces = [stretch, shear, bending] + list(extra_forces or [])
         # Forces with internal state (the friction sliders, physics.forces.slider): reset with
-        # every fresh state, updated after every accepted step.
+        # every fresh state, updated after every accepted step, rolled back with the state.
         self.stateful_forces = [f for f in self.forces if hasattr(f, "after_step")]
         self.seams = seams
         self.system = system
@@ -87,6 +87,16 @@ class ClothModel:
         """Let stateful forces take the accepted step's positions ``x`` [m] into account."""
         for force in self.stateful_forces:
             force.after_step(x)
+
+    def forces_snapshot(self) -> list:
+        """Copy of the stateful forces' internal state, to roll back with a
+        physics.state.ClothState snapshot."""
+        return [force.snapshot() for force in self.stateful_forces]
+
+    def restore_forces(self, snap: list) -> None:
+        """Return the stateful forces to a :meth:`forces_snapshot`."""
+        for force, s in zip(self.stateful_forces, snap, strict=True):
+            force.restore(s)
 
     def defer_commits(self, deferred: bool) -> None:
         """Quasi-static loading: stateful forces keep their history until :meth:`commit_forces`

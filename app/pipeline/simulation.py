@@ -255,6 +255,7 @@ class GarmentSimulation:
         t0 = time.perf_counter()
         snap = self.state.snapshot()
         seam_snap = self.seams.snapshot() if self.seams is not None else None
+        force_snap = self.model.forces_snapshot()
         steps = self.steps_per_frame
         retries = 0
         gap_before = (self.open_pairs, self.max_gap)
@@ -266,6 +267,7 @@ class GarmentSimulation:
             self.state.restore(snap)
             if self.seams is not None:
                 self.seams.restore(seam_snap)
+            self.model.restore_forces(force_snap)
             self.open_pairs, self.max_gap = gap_before
             if retries > self.setup.scene.stages.max_retries:
                 raise SimulationDiverged(

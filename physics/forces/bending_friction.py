@@ -74,6 +74,8 @@ class BendingFriction(SliderSet):
     limit : (k,) float [-], θ_y = κ_y·l̄, the slip limit of κ_s − κ_p
     """
 
+    state_fields = ("frame",)
+
     def __init__(self, indices, across_indices, stiffness, limit):
         super().__init__(indices, stiffness, limit)
         n = max(self.count, 1)

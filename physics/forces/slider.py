@@ -104,3 +104,16 @@ class SliderSet(InteractionSet):
         """Take positions ``x`` [m] as the new history: ``refresh``, then the return map."""
         if self.count:
             self._update(x, False)
+
+    #: Fields of the slip state beside q_p that ``refresh`` sets (e.g. a lagged frame).
+    state_fields: tuple[str, ...] = ()
+
+    def snapshot(self) -> dict:
+        """Copy of the slip state, to roll back with the cloth's state."""
+        return {name: getattr(self, name).to_numpy()
+                for name in ("plastic",) + self.state_fields}
+
+    def restore(self, snap: dict) -> None:
+        """Return to a :meth:`snapshot`."""
+        for name, value in snap.items():
+            getattr(self, name).from_numpy(value)
