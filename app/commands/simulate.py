@@ -38,7 +38,17 @@ def summary(metrics: dict) -> str:
             f"\n{m['simulated_s']:.2f} s simulated in {m['wall_s']:.1f} s wall "
             f"({m['wall_s'] / max(m['simulated_s'], 1e-9):.1f} s per simulated s), CG median "
             f"{m['cg_iterations']['median']:.0f} per step"
+            + _thread_line(m.get("strain") or {})
             + "".join(f"\nfit: {w}" for w in m.get("fit_warnings", ())))
+
+
+def _thread_line(strain: dict) -> str:
+    """The threads' largest strain and the crossings' largest change of angle, a line."""
+    if "shear_max_deg" not in strain:
+        return ""
+    return (f"\nthreads stretched up to {100 * strain['warp_max']:.1f} % (warp), "
+            f"{100 * strain['weft_max']:.1f} % (weft); crossings sheared up to "
+            f"{strain['shear_max_deg']:.0f}°, {strain['crossings_past_45_deg']} past 45°")
 
 
 def run(args) -> int:

@@ -26,7 +26,7 @@ from app.run_output import (
     write_atomic,
 )
 from app.scene import Scene
-from app.strain import strain_summary
+from app.strain import ThreadLayout
 
 #: Garment lowest point must stay this far above the floor to count as held up [m].
 FLOOR_CLEARANCE = 0.01
@@ -86,16 +86,14 @@ class _Recorder:
 
     def __init__(self, setup: Setup, sim: GarmentSimulation):
         self.setup, self.sim = setup, sim
-        info = setup.info
-        self.tri_grain = setup.grain[info.panel_of[info.triangles[:, 0]]]
+        self.threads = ThreadLayout.from_model(setup.model)
         self.positions: list[np.ndarray] = []
         self.times: list[float] = []
         self.stages: list[str] = []
         self.stage_end: dict[str, dict] = {}
 
     def strain(self, x: np.ndarray) -> dict:
-        return strain_summary(self.setup.pattern_mesh.rest, x, self.setup.info.triangles,
-                              self.tri_grain)
+        return self.threads.summary(x)
 
     def seam_report(self) -> dict:
         sim = self.sim
@@ -144,7 +142,10 @@ def _metrics(setup: Setup, sim: GarmentSimulation, rec: _Recorder, x: np.ndarray
         "settled": bool(sim.settled),
         "settle_time_s": sim.settle_time,
         **_held_up(x, setup.body_levels, (setup.pattern.style or {}).get("support")),
-        "fit_warnings": list((setup.pattern.style or {}).get("fit_warnings", [])),
+        "fit_warnings": list((setup.pattern.style or {}).get("fit_warnings", []))
+        + rec.threads.overloaded(x, (setup.model.material.tensile_warp[1],
+                                     setup.model.material.tensile_weft[1]),
+                                 info.panel_of, info.panel_names),
         "wall_s": round(wall, 3),
         "simulated_s": round(float(sim.simulated_time), 9),
         "frames": len(rec.positions),

@@ -71,7 +71,9 @@ def test_example_sews_and_hangs_on_the_body(shared_data, tmp_path, garment, body
           f"open {m['seams_open']}, gap {m['max_seam_gap_m'] * 1e3:.1f} mm, inside "
           f"{m['particles_inside_body']}, settled {m['settled']}, top "
           f"{m['highest_point_y_m']:.3f} m, lowest {m['lowest_point_y_m']:.3f} m, "
-          f"held up {m['held_up']}, wall {m['wall_s']:.0f} s")
+          f"held up {m['held_up']}, wall {m['wall_s']:.0f} s; threads up to "
+          f"{100 * max(m['strain']['warp_max'], m['strain']['weft_max']):.1f} %, crossings "
+          f"sheared up to {m['strain']['shear_max_deg']:.0f}°")
     x = run.positions[-1]
     assert not m["nan"] and np.isfinite(run.positions).all()
     assert m["seams_open"] == 0, m["open_seams"]

@@ -1,8 +1,9 @@
 """Warp/weft strain from the flat pattern and the deformed shape (app.strain)."""
 
 import numpy as np
+import pytest
 
-from app.strain import particle_strain, strain_summary, triangle_strain
+from app.strain import ThreadLayout, particle_strain, strain_summary, triangle_strain
 
 
 def _grid(n=5, size=0.2):
@@ -43,3 +44,54 @@ def test_rigid_motion_and_bending_give_no_strain():
     chord = 2 * R * np.sin(0.05 / (2 * R)) / 0.05 - 1  # straight cells on the arc
     assert np.all(pw >= chord - 1e-9) and np.all(pw <= 1e-9)
     assert np.all(pf >= chord - 1e-9) and np.all(pf <= 1e-9)
+
+
+def _cloth(n=5, size=0.04):
+    from physics.builder import ClothBuilder, rectangle_grid
+    from tests.physics.cloth_fixtures import TEST_MATERIAL
+
+    b = ClothBuilder(TEST_MATERIAL)
+    rest = rectangle_grid(size, size, n, n)
+    b.add_grid(rest, np.stack([rest[:, 0], np.zeros(len(rest)), rest[:, 1]], axis=1), (n, n))
+    model = b.finalize()
+    return model, ThreadLayout.from_model(model)
+
+
+def test_threads_stretched_along_the_warp_carry_the_strain():
+    model, threads = _cloth()
+    x = model.initial_positions.copy()
+    x[:, 0] *= 1.1  # the warp (x) threads 10 % longer, the weft ones as they were
+    s = threads.summary(x)
+    assert s["warp_max"] == pytest.approx(0.1) and s["warp_mean"] == pytest.approx(0.1)
+    assert abs(s["weft_max"]) < 1e-12 and abs(s["weft_mean"]) < 1e-12
+    assert s["shear_max_deg"] < 1e-6 and s["crossings_past_45_deg"] == 0
+
+
+def test_sheared_threads_are_not_stretched():
+    # Turning the weft lines through 50°: every crossing's angle changes by 50°, no thread
+    # changes its length.
+    model, threads = _cloth()
+    x0 = model.initial_positions
+    a = np.radians(50.0)
+    x = x0.copy()
+    x[:, 0] += np.sin(a) * x0[:, 2]
+    x[:, 2] = np.cos(a) * x0[:, 2]
+    assert np.abs(threads.strain(x)).max() < 1e-12
+    np.testing.assert_allclose(np.abs(threads.shear(x)), a, rtol=1e-9)
+    s = threads.summary(x)
+    assert s["shear_max_deg"] == pytest.approx(50.0)
+    assert s["crossings_past_45_deg"] == len(threads.triples)
+
+
+def test_threads_past_the_emt_name_their_panel():
+    from tests.physics.cloth_fixtures import TEST_MATERIAL
+
+    model, threads = _cloth()
+    x = model.initial_positions.copy()
+    emt = (TEST_MATERIAL.tensile_warp[1], TEST_MATERIAL.tensile_weft[1])
+    panel_of = np.zeros(len(x), int)
+    assert threads.overloaded(x, emt, panel_of, ["front"]) == []
+    x[:, 0] *= 1.0 + 1.5 * emt[0]  # warp threads at 1.5 × EMT
+    lines = threads.overloaded(x, emt, panel_of, ["front"])
+    assert len(lines) == 1 and lines[0].startswith("panel front: 20 thread segments")
+    assert f"up to {150 * emt[0]:.1f} % along the warp" in lines[0]
