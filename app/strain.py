@@ -115,6 +115,11 @@ class ThreadLayout:
                    area=rest * total, triples=np.asarray(sh.indices).reshape(c, 3),
                    rest_angle=sh.rest_angle.to_numpy()[:c])
 
+    @property
+    def along_warp(self) -> np.ndarray:
+        """(k,) bool, the segments counted as warp threads (mostly along the warp)."""
+        return self.warp_share >= 0.5
+
     def strain(self, positions: np.ndarray) -> np.ndarray:
         """Engineering strain of every thread segment, (k,) [-] (positive in tension)."""
         x = np.asarray(positions, float)
@@ -138,7 +143,8 @@ class ThreadLayout:
         eps = self.strain(positions)
         gamma = np.degrees(np.abs(self.shear(positions)))
         out = {}
-        for name, sel in (("warp", self.warp_share >= 0.5), ("weft", self.warp_share < 0.5)):
+        warp = self.along_warp
+        for name, sel in (("warp", warp), ("weft", ~warp)):
             area = self.area[sel]
             out[f"{name}_max"] = float(eps[sel].max(initial=0.0))
             out[f"{name}_mean"] = float((eps[sel] * area).sum() / max(float(area.sum()), 1e-30))
@@ -153,7 +159,7 @@ class ThreadLayout:
         line counting the rest): where the pattern is too tight for the body, or the sewing
         pulled it over something. ``panel_of`` (n,) int gives each particle's panel."""
         eps = self.strain(positions)
-        warp = self.warp_share >= 0.5
+        warp = self.along_warp
         over = eps > np.where(warp, emt[0], emt[1])
         panel = np.asarray(panel_of)[self.pairs[:, 0]]
         found = []

@@ -45,6 +45,8 @@ class SliderSet(InteractionSet):
     """
 
     arity = 3
+    #: Fields of the slip state beside q_p that ``refresh`` sets (e.g. a lagged frame).
+    state_fields: tuple[str, ...] = ()
 
     def __init__(self, indices, stiffness, limit):
         super().__init__(indices)
@@ -104,10 +106,6 @@ class SliderSet(InteractionSet):
         """Take positions ``x`` [m] as the new history: ``refresh``, then the return map."""
         if self.count:
             self._update(x, False)
-
-    #: Fields of the slip state beside q_p that ``refresh`` sets (e.g. a lagged frame).
-    state_fields: tuple[str, ...] = ()
-
     def snapshot(self) -> dict:
         """Copy of the slip state, to roll back with the cloth's state."""
         return {name: getattr(self, name).to_numpy()

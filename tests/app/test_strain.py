@@ -70,12 +70,11 @@ def test_threads_stretched_along_the_warp_carry_the_strain():
 def test_sheared_threads_are_not_stretched():
     # Turning the weft lines through 50°: every crossing's angle changes by 50°, no thread
     # changes its length.
+    from tests.physics.cloth_fixtures import stretched_and_sheared
+
     model, threads = _cloth()
-    x0 = model.initial_positions
     a = np.radians(50.0)
-    x = x0.copy()
-    x[:, 0] += np.sin(a) * x0[:, 2]
-    x[:, 2] = np.cos(a) * x0[:, 2]
+    x = stretched_and_sheared(model.initial_positions, 0.0, a)
     assert np.abs(threads.strain(x)).max() < 1e-12
     np.testing.assert_allclose(np.abs(threads.shear(x)), a, rtol=1e-9)
     s = threads.summary(x)

@@ -22,3 +22,15 @@ def flat_cloth(material: Material, size: float, n: int, *, height: float = 1.0,
     if pins:
         b.pin([off + p for p in pins])
     return b, off
+
+
+def stretched_and_sheared(x0: np.ndarray, strain: float, angle: float) -> np.ndarray:
+    """A flat cloth's positions x0 (warp along x, weft along z) stretched along the warp by
+    ``strain``, then sheared by turning the weft lines through ``angle`` [rad]: every
+    crossing's angle changes by ``angle``, the warp threads' lengths by the strain alone, the
+    weft threads' not at all."""
+    x = x0.copy()
+    x[:, 0] *= 1.0 + strain
+    x[:, 0] += np.sin(angle) * x0[:, 2]
+    x[:, 2] = x0[:, 2] * np.cos(angle)
+    return x

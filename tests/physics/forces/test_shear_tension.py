@@ -14,23 +14,12 @@ import pytest
 
 from physics.lab.stretch import strain_at_tension, tensile_law
 from physics.material import FULL_SHEAR_TENSION_SHARE, KES_SHEAR_TENSION
-from tests.physics.cloth_fixtures import TEST_MATERIAL, flat_cloth
+from tests.physics.cloth_fixtures import TEST_MATERIAL, flat_cloth, stretched_and_sheared
 from tests.physics.finite_differences import forces
 
 SIZE, N = 0.04, 5
 FULL = FULL_SHEAR_TENSION_SHARE * KES_SHEAR_TENSION  # [N/m], from_fabric's T_G
 SHEAR = 0.01  # [rad]
-
-
-def _deformed(x0: np.ndarray, strain: float, angle: float) -> np.ndarray:
-    """x0 stretched along the warp (x) by ``strain``, then sheared by turning the weft (z)
-    lines through ``angle`` [rad]: the crossing angles change by ``angle``, the arms' lengths
-    by the strain alone."""
-    x = x0.copy()
-    x[:, 0] *= 1.0 + strain
-    x[:, 0] += np.sin(angle) * x0[:, 2]
-    x[:, 2] = x0[:, 2] * np.cos(angle)
-    return x
 
 
 def _sheared_forces(material, tension: float) -> np.ndarray:
@@ -39,7 +28,7 @@ def _sheared_forces(material, tension: float) -> np.ndarray:
     b, _ = flat_cloth(material, SIZE, N)
     model = b.finalize()
     strain = float(strain_at_tension(tensile_law(material, "warp"), np.array([tension]))[0])
-    x = _deformed(model.initial_positions, strain, SHEAR)
+    x = stretched_and_sheared(model.initial_positions, strain, SHEAR)
     return forces(model.shear, x, np.zeros_like(x))
 
 
@@ -69,7 +58,7 @@ def _loop_work(material) -> tuple[float, float]:
     corners = [(lo, 0.0), (hi, 0.0), (hi, 0.05), (lo, 0.05), (lo, 0.0)]
     legs = []
     for (e0, a0), (e1, a1) in zip(corners[:-1], corners[1:], strict=True):
-        path = [_deformed(x0, e0 + t * (e1 - e0), a0 + t * (a1 - a0))
+        path = [stretched_and_sheared(x0, e0 + t * (e1 - e0), a0 + t * (a1 - a0))
                 for t in np.linspace(0.0, 1.0, 200)]
         legs.append(sum(float(forces(model.shear, 0.5 * (xa + xb), np.zeros_like(xa))
                               @ (xb - xa).ravel())

@@ -11,7 +11,7 @@ import numpy as np
 import taichi as ti
 
 from physics.forces.shear_friction import ShearFriction
-from tests.physics.cloth_fixtures import TEST_MATERIAL, flat_cloth
+from tests.physics.cloth_fixtures import TEST_MATERIAL, flat_cloth, stretched_and_sheared
 
 
 def test_shear_slip_rolls_back_with_a_snapshot():
@@ -24,10 +24,8 @@ def test_shear_slip_rolls_back_with_a_snapshot():
     slip = sliders[0].plastic
     snap = model.forces_snapshot()
     before = slip.to_numpy().copy()
-    x0 = model.initial_positions
-    x = x0.copy()
-    x[:, 0] += np.sin(0.1) * x0[:, 2]  # every crossing sheared by 0.1 rad, past the yield
-    x[:, 2] = np.cos(0.1) * x0[:, 2]
+    # every crossing sheared by 0.1 rad, past the yield
+    x = stretched_and_sheared(model.initial_positions, 0.0, 0.1)
     field = ti.Vector.field(3, float, len(x))
     field.from_numpy(x)
     model.after_step(field)
