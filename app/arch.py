@@ -9,6 +9,7 @@ import taichi as ti
 
 from app.compile_positions import memoise_source_positions
 from app.errors import UserError
+from app.launch_cache import cache_kernel_launches
 
 ARCH_CHOICES = ("cpu", "cuda", "vulkan", "auto")
 _initialised: str | None = None
@@ -53,6 +54,7 @@ def init_taichi(arch: str = "cpu", *, precision: str = "f64", verbose: bool = Fa
     if _initialised is not None:
         return _initialised
     memoise_source_positions()
+    cache_kernel_launches()
     fp = ti.f64 if precision == "f64" else ti.f32
     log_level = ti.INFO if verbose else ti.WARN
     candidates = {"cpu": [ti.cpu], "cuda": [ti.cuda], "vulkan": [ti.vulkan]}

@@ -14,7 +14,10 @@ the thread count at ``ti.init``), and prints medians:
   thread brings to a kernel of the length the step is made of;
 * **launch** — a 16-element loop launched as a parallel loop and as a serial one on one
   thread [µs]: the cost of handing a parallel loop to Taichi's thread pool (its master
-  thread waits while a worker runs the loop, even with one thread).
+  thread waits while a worker runs the loop, even with one thread);
+* **call** — the same loop as a method of a ``@ti.data_oriented`` class taking two fields
+  and a scalar, as the step's kernels are called, with Taichi's own argument handling and
+  with ``app.launch_cache`` [µs]: the Python cost of a launch.
 
     .venv/bin/python benchmarks/machine.py [--repeat 30]
 """
@@ -84,6 +87,26 @@ def _measure(threads: int, what: str, repeat: int) -> float | dict:
         return 1e3 * _median_s(ti, work, repeat, before)  # [ms]
     n = 16
     a = ti.field(ti.f64, n)
+    if what == "call":
+        b = ti.field(ti.f64, n)
+
+        @ti.data_oriented
+        class Owner:
+            def __init__(self):
+                self.c = ti.field(ti.f64, n)
+
+            @ti.kernel
+            def step(self, x: ti.template(), y: ti.template(), s: ti.f64):
+                for i in range(n):
+                    x[i] += s * y[i] + self.c[i]
+
+        owner = Owner()
+        plain = 1e6 * _median_s(ti, lambda: owner.step(a, b, 0.5), repeat)
+        from app.launch_cache import cache_kernel_launches
+
+        cache_kernel_launches()
+        return {"taichi": plain, "cached": 1e6 * _median_s(ti, lambda: owner.step(a, b, 0.5),
+                                                           repeat)}
 
     @ti.kernel
     def parallel():
@@ -127,6 +150,7 @@ def main() -> None:
     long_ = [probe(t, "long", args.repeat) for t in (1, 2)]
     short = [probe(t, "short", args.repeat) for t in (1, 2)]
     launch = probe(1, "launch", max(args.repeat, 200))
+    call = probe(1, "call", max(args.repeat, 200))
     print(f"  bandwidth      {bw[0]:7.1f} GB/s one thread, {bw[1]:7.1f} two "
           f"({bw[1] / bw[0]:.2f}×)")
     print(f"  long kernel    {long_[0]:7.2f} ms one thread, {long_[1]:7.2f} two "
@@ -135,6 +159,8 @@ def main() -> None:
           f"({short[0] / short[1]:.2f}× faster), after a serial kernel")
     print(f"  launch         {launch['parallel']:7.1f} µs parallel loop, "
           f"{launch['serial']:.1f} serial (one thread, 16 elements)")
+    print(f"  call           {call['taichi']:7.1f} µs a data-oriented kernel (2 fields, 1 "
+          f"scalar), {call['cached']:.1f} with app.launch_cache")
 
 
 if __name__ == "__main__":
