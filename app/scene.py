@@ -132,8 +132,8 @@ class StageSpec:
     sewing_ramp : float, attraction ramp time [s]
     sewing_friction : float, friction coefficient cloth–body while sewing (panels slide into
         place; the fabric's own friction while draping) [-]
-    zip_stall_s : float, when no pair has been sewn for this long [s], the open pairs are
-        zipped shut (a spring whose rest length shrinks from the gap; physics.sewing)
+    zip_stall_s : float, when a seam has sewn none of its open pairs for this long [s], they
+        are zipped shut (a spring whose rest length shrinks from the gap; physics.sewing)
     zip_speed : float, closing speed of zipped pairs [m/s]
     max_retries : int, step halvings allowed after a blow-up before the run stops
     """

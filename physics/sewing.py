@@ -116,6 +116,7 @@ class SeamSet:
         self.tolerance = float(tolerance)
         self._seam_of = ti.field(ti.i32, max(self.pair_count, 1))
         self._result = ti.field(float, 2 + max(self.seam_count, 1))
+        self._zip = ti.field(ti.i32, max(self.seam_count, 1))  # 1: zip this seam's open pairs
         if self.pair_count:
             self._seam_of.from_numpy(self.seam_of_np)
         self._ramp_start: float | None = None
@@ -199,21 +200,29 @@ class SeamSet:
     def _start_closing(self, x: ti.template()) -> ti.i32:
         count = 0
         for k in range(self.pair_count):
-            if self.force.sewn[k] == OPEN:
+            if self.force.sewn[k] == OPEN and self._zip[self._seam_of[k]] != 0:
                 self.force.sewn[k] = CLOSING
                 self.force.rest_length[k] = (x[self.force.idx[k, 1]]
                                              - x[self.force.idx[k, 0]]).norm()
                 count += 1
         return count
 
-    def start_closing(self, state, speed: float) -> int:
-        """Zip every open pair: from now on a spring whose rest length starts at the pair's
-        gap and shrinks at ``speed`` [m/s] pulls it shut (physics.forces.seam, *closing*);
-        returns how many pairs were switched."""
+    def start_closing(self, state, speed: float, seams: list[int] | None = None) -> int:
+        """Zip the open pairs of ``seams`` (seam numbers; None: every seam): from now on a
+        spring whose rest length starts at the pair's gap and shrinks at ``speed`` [m/s] pulls
+        it shut (physics.forces.seam, *closing*); returns how many pairs were switched."""
         if speed <= 0:
             raise ValueError("closing speed must be positive")
         self._closing_speed = float(speed)
-        return int(self._start_closing(state.x)) if self.pair_count else 0
+        if not self.pair_count:
+            return 0
+        mask = np.zeros(self._zip.shape[0], dtype=np.int32)
+        if seams is None:
+            mask[:self.seam_count] = 1
+        else:
+            mask[np.asarray(seams, dtype=np.int64)] = 1
+        self._zip.from_numpy(mask)
+        return int(self._start_closing(state.x))
 
     def update(self, state) -> tuple[int, float]:
         """Sew pairs within tolerance and set the attraction for the next step.
@@ -238,10 +247,13 @@ class SeamSet:
         return int(round(self._last[0])), float(self._last[1])
 
     # --- diagnostics ------------------------------------------------------------------------
+    def open_counts(self) -> np.ndarray:
+        """(seam_count,) int, open pairs of every seam (by seam number) at the last update."""
+        return np.rint(self._last[2:2 + self.seam_count]).astype(int)
+
     def open_per_seam(self) -> dict[str, int]:
         """Open pairs of every seam at the last update."""
-        counts = np.rint(self._last[2:2 + self.seam_count]).astype(int)
-        return {name: int(n) for name, n in zip(self.names, counts, strict=True)}
+        return {name: int(n) for name, n in zip(self.names, self.open_counts(), strict=True)}
 
     def open_seams(self) -> list[str]:
         """Names of the seams with open pairs at the last update."""

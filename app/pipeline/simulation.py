@@ -5,9 +5,9 @@
 1. **sew** — gravity off, the seam attraction on (targets lifted out of the body,
    physics.seam_lift), the body frictionless (``stages.sewing_friction``) so panels slide
    into place; pairs closer than the sewing tolerance are sewn. Pairs the attraction cannot
-   close (no pair sewn for ``stages.zip_stall_s``) are zipped: pulled shut by springs whose
-   rest length shrinks at ``stages.zip_speed``. The stage ends when every pair is sewn, or
-   at ``stages.sew_max_s`` (a failure, naming the open seams).
+   close (their seam has sewn none of them for ``stages.zip_stall_s``) are zipped: pulled
+   shut by springs whose rest length shrinks at ``stages.zip_speed``. The stage ends when
+   every pair is sewn, or at ``stages.sew_max_s`` (a failure, naming the open seams).
 2. **drape** — gravity on, the fabric's own friction on the body, until the cloth is at rest:
    over the last ``settle_hold_s`` every particle but the fastest 0.5 % moved less than
    ``settle_speed`` × that time (:meth:`GarmentSimulation.shape_speed`), the kinetic
@@ -164,8 +164,9 @@ class GarmentSimulation:
         self.lifted = 0
         self.max_depth = 0.0
         self.zipped = 0
-        self._progress_time = 0.0
-        self._progress_open = None
+        self._progress_time: np.ndarray | None = None  # per seam: when it last sewed a pair [s]
+        self._progress_open: np.ndarray | None = None  # per seam: its open pairs then
+        self._seam_zipped: np.ndarray | None = None  # per seam: zipped
         self.control.set_gravity(False)
         mu = self.setup.scene.stages.sewing_friction
         self.body.set_friction(mu, mu)
@@ -310,11 +311,8 @@ class GarmentSimulation:
         st = self.setup.scene.stages
         t = self.state.time
         if self.stage == SEW:
-            if self._progress_open is None or self.open_pairs < self._progress_open:
-                self._progress_open, self._progress_time = self.open_pairs, t
-            if (self.open_pairs and not self.zipped
-                    and t - self._progress_time >= st.zip_stall_s - 1e-9):
-                self.zipped = self.seams.start_closing(self.state, st.zip_speed)
+            if self.open_pairs:
+                self._zip_stalled_seams(t)
             if self.open_pairs == 0 or t - self.stages[SEW].start_time >= st.sew_max_s - 1e-9:
                 self._start_drape()
             return
@@ -332,6 +330,26 @@ class GarmentSimulation:
             return
         if t - drape.start_time >= st.drape_max_s - 1e-9 and not self.free_run:
             self.stage = DONE
+
+    def _zip_stalled_seams(self, t: float) -> None:
+        """Zip the open pairs of every seam that has sewn none of them for
+        ``stages.zip_stall_s`` (each seam on its own clock: one seam held open by the body
+        is zipped while others are still being sewn)."""
+        st = self.setup.scene.stages
+        open_now = self.seams.open_counts()
+        if self._progress_open is None:
+            self._progress_open = open_now.copy()
+            self._progress_time = np.full(len(open_now), t)
+            self._seam_zipped = np.zeros(len(open_now), dtype=bool)
+        sewed = open_now < self._progress_open
+        self._progress_open[sewed] = open_now[sewed]
+        self._progress_time[sewed] = t
+        stalled = ((open_now > 0) & ~self._seam_zipped
+                   & (t - self._progress_time >= st.zip_stall_s - 1e-9))
+        if stalled.any():
+            self.zipped += self.seams.start_closing(self.state, st.zip_speed,
+                                                    list(np.flatnonzero(stalled)))
+            self._seam_zipped |= stalled
 
     # -- results ------------------------------------------------------------------------------
     def positions(self) -> np.ndarray:

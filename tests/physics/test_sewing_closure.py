@@ -5,11 +5,13 @@ they must produce."""
 import numpy as np
 import trimesh
 
+from physics.builder import ClothBuilder, rectangle_grid
 from physics.collision import make_colliders
 from physics.control import Control
 from physics.forces.seam import CLOSING, GAIN, OPEN, OPEN_DAMPING_RATE, SEWN
 from physics.integrators import make_integrator
 from physics.seam_lift import SeamLift
+from tests.physics.cloth_fixtures import TEST_MATERIAL
 from tests.physics.finite_differences import assembled_jacobian, central_difference, forces
 from tests.physics.test_sewing import EPS_V, EPS_X, facing_panels
 
@@ -85,6 +87,38 @@ def test_zipped_pairs_are_pulled_shut_at_the_closing_speed():
     i_half = 9  # 0.15 s: rest length 1.5 cm, the gap must have followed it down
     assert 0.005 < gaps[i_half] < 0.025
     assert gaps[-1] < 1e-3
+
+
+def test_zipping_one_seam_leaves_the_others_to_the_attraction():
+    """Facing panels 3 cm apart with two seams (their x = 0 and x = size edges): zipping
+    seam 1 alone switches its pairs only; with no attraction those close and are sewn at the
+    closing speed while seam 0's pairs stay open where they were."""
+    n, size, gap = 3, 0.04, 0.03
+    b = ClothBuilder(TEST_MATERIAL)
+    rest = rectangle_grid(size, size, n, n)
+    z = np.zeros((n * n, 1))
+    oa = b.add_grid(rest, np.hstack([rest, z]), (n, n))
+    ob = b.add_grid(rest, np.hstack([rest, z + gap]), (n, n))
+    left, right = np.arange(n) * n, np.arange(n) * n + (n - 1)
+    b.add_seam("left", oa + left, ob + left)
+    b.add_seam("right", oa + right, ob + right)
+    model = b.finalize(sewing_tolerance=3e-3)
+    seams = model.seams
+    state, control = model.state(), Control()
+    control.set_gravity(False)
+    seams.reset()
+    seams.enable_attraction(False)
+    integ = make_integrator("implicit", model)
+    seams.update(state)
+    assert seams.start_closing(state, 0.1, [1]) == n
+    for _ in range(30):  # 0.5 s: 3 cm at 0.1 m/s takes 0.3 s
+        integ.step(state, control, 1.0 / 60.0)
+        seams.update(state)
+    sewn = seams.force.sewn.to_numpy()[:seams.pair_count]
+    assert np.all(sewn[seams.seam_of_np == 1] == SEWN)
+    assert np.all(sewn[seams.seam_of_np == 0] == OPEN)
+    assert list(seams.open_counts()) == [n, 0]
+    assert seams.open_seams() == ["left"]
 
 
 def test_seam_lift_moves_targets_out_of_the_body():
