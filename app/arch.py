@@ -10,6 +10,7 @@ import taichi as ti
 from app.compile_positions import memoise_source_positions
 from app.errors import UserError
 from app.launch_cache import cache_kernel_launches
+from app.serial_loops import serialise_range_fors
 
 ARCH_CHOICES = ("cpu", "cuda", "vulkan", "auto")
 _initialised: str | None = None
@@ -33,7 +34,9 @@ def init_taichi(arch: str = "cpu", *, precision: str = "f64", verbose: bool = Fa
     deterministic : bool
         On the CPU backend, run kernels on one thread, so that every float sum is taken in the
         same order and a rerun gives the same numbers bit for bit (several threads add their
-        partial sums in whatever order they finish).
+        partial sums in whatever order they finish). Its kernels' range-for loops are
+        compiled serial (:mod:`app.serial_loops`): they run in the launching thread instead
+        of being handed to a one-thread pool.
     fast_compile : bool
         Skip Taichi's own IR optimisation passes (``advanced_optimization=False``; LLVM still
         optimises): kernels compile in about half the time. For runs that compile more than
@@ -72,6 +75,8 @@ def init_taichi(arch: str = "cpu", *, precision: str = "f64", verbose: bool = Fa
         print("drapesim: info: no GPU backend available, using the CPU", file=sys.stderr)
         arch = "cpu"
     extra = {"cpu_max_num_threads": 1} if deterministic and arch == "cpu" else {}
+    if extra:  # one thread: loops run in the launching thread, not handed to the pool
+        serialise_range_fors()
     if fast_compile or os.environ.get(FAST_COMPILE_ENV) == "1":
         extra["advanced_optimization"] = False
     ti.init(arch=candidates[arch][0], default_fp=fp, log_level=log_level, offline_cache=True,

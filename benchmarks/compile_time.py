@@ -10,11 +10,12 @@ setting runs in its own process; settings take turns, ``--rounds`` times:
 
 * ``full`` / ``fast``: Taichi's IR optimisations on / off (``fast_compile``), and
 * ``+memo`` / ``-memo``: with or without :mod:`app.compile_positions` (Taichi's per-node
-  source-position texts formatted once).
+  source-position texts formatted once), and
+* ``+serial``: range-fors compiled serial (:mod:`app.serial_loops`, what one-thread runs do).
 
 Usage::
 
-    .venv/bin/python benchmarks/compile_time.py [--models 3] [--rounds 2]
+    .venv/bin/python benchmarks/compile_time.py [--models 3] [--rounds 2] [--settings S ...]
 """
 
 import argparse
@@ -26,18 +27,23 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-SETTINGS = [("full", False), ("full", True), ("fast", False), ("fast", True)]
+SETTINGS = ["full-memo", "full+memo", "full+memo+serial", "fast-memo", "fast+memo",
+            "fast+memo+serial"]
 
 
-def child(mode: str, memo: bool, models: int) -> None:
+def child(setting: str, models: int) -> None:
     """Build and step ``models`` small cloths; print one JSON line of timings [s]."""
     sys.path.insert(0, str(REPO))
     import taichi as ti
 
     from app.compile_positions import memoise_source_positions
+    from app.serial_loops import serialise_range_fors
 
-    if memo:
+    mode = setting[:4]
+    if "+memo" in setting:
         memoise_source_positions()
+    if "+serial" in setting:
+        serialise_range_fors()
     extra = {"advanced_optimization": False} if mode == "fast" else {}
     ti.init(arch=ti.cpu, default_fp=ti.f64, log_level=ti.WARN, offline_cache=False,
             cpu_max_num_threads=1, **extra)
@@ -59,28 +65,29 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--models", type=int, default=3, help="models built per process")
     parser.add_argument("--rounds", type=int, default=2, help="processes per setting")
-    parser.add_argument("--child", nargs=2, help=argparse.SUPPRESS)
+    parser.add_argument("--settings", nargs="+", choices=SETTINGS, default=SETTINGS,
+                        help="settings to compare (default: all)")
+    parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
-        child(args.child[0], args.child[1] == "memo", args.models)
+        child(args.child, args.models)
         return
-    firsts = {s: [] for s in SETTINGS}
-    steps = {s: [] for s in SETTINGS}
+    firsts = {s: [] for s in args.settings}
+    steps = {s: [] for s in args.settings}
     for r in range(args.rounds):
-        for mode, memo in SETTINGS:
+        for setting in args.settings:
             out = subprocess.run(
-                [sys.executable, __file__, "--models", str(args.models), "--child", mode,
-                 "memo" if memo else "plain"], capture_output=True, text=True, check=True)
+                [sys.executable, __file__, "--models", str(args.models), "--child", setting],
+                capture_output=True, text=True, check=True)
             row = json.loads(out.stdout.strip().splitlines()[-1])
-            firsts[(mode, memo)] += row["first"]
-            steps[(mode, memo)].append(row["step"])
-            print(f"round {r + 1} {mode} {'+memo' if memo else '-memo'}: model to first "
+            firsts[setting] += row["first"]
+            steps[setting].append(row["step"])
+            print(f"round {r + 1} {setting}: model to first "
                   f"step {' '.join(f'{t:.2f}' for t in row['first'])} s", flush=True)
-    print("\nsetting      model to first step [s, median]   warm step [ms, median]")
-    for mode, memo in SETTINGS:
-        label = f"{mode} {'+memo' if memo else '-memo'}"
-        print(f"{label:<12} {statistics.median(firsts[(mode, memo)]):>30.2f}"
-              f"   {1e3 * statistics.median(steps[(mode, memo)]):>22.2f}")
+    print("\nsetting            model to first step [s, median]   warm step [ms, median]")
+    for setting in args.settings:
+        print(f"{setting:<18} {statistics.median(firsts[setting]):>30.2f}"
+              f"   {1e3 * statistics.median(steps[setting]):>22.2f}")
 
 
 if __name__ == "__main__":

@@ -42,7 +42,7 @@ class ExternalForces:
 
     @ti.kernel
     def _compute_normals(self, x: ti.template(), corner_targets: ti.i32):
-        for i in self.normals:
+        for i in range(self.normals.shape[0]):
             self.normals[i] = ti.Vector.zero(float, 3)
         for t in range(self.model.triangle_count):
             tri = self.model.triangles[t]
@@ -52,7 +52,7 @@ class ExternalForces:
         for c in range(corner_targets):
             gather_target(c, self.corner_target, self.corner_ptr, self.corner_entry,
                           self.corner_normal, self.normals)
-        for i in self.normals:
+        for i in range(self.normals.shape[0]):
             nn = self.normals[i].norm()
             if nn > 0:
                 self.normals[i] /= nn
@@ -66,7 +66,7 @@ class ExternalForces:
 
     @ti.kernel
     def _accumulate(self, v: ti.template(), f: ti.template(), k_air: float):
-        for i in f:
+        for i in range(f.shape[0]):
             n = self.normals[i]
             f[i] += self.model.mass[i] * self.gravity[None] \
                 - k_air * self.model.area[i] * n.dot(v[i]) * n
@@ -74,7 +74,7 @@ class ExternalForces:
     @ti.kernel
     def _assemble(self, v: ti.template(), blocks: ti.template(), rhs: ti.template(),
                   diag_slot: ti.template(), a_m: float, a_v: float, b_f: float, k_air: float):
-        for i in v:
+        for i in range(v.shape[0]):
             n = self.normals[i]
             c = k_air * self.model.area[i]
             force = self.model.mass[i] * self.gravity[None] - c * n.dot(v[i]) * n

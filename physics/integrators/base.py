@@ -100,7 +100,7 @@ class Integrator:
     @ti.kernel
     def _explicit_update(self, x: ti.template(), v: ti.template(), f: ti.template(),
                          dt: float, symplectic: ti.template()):
-        for i in x:
+        for i in range(x.shape[0]):
             w = self.model.inv_mass[i]
             if ti.static(symplectic):
                 v[i] += dt * w * f[i]

@@ -185,7 +185,7 @@ class ImplicitEuler(Integrator):
     @ti.kernel
     def _keep_kernel(self, v: ti.template(), dv: ti.template(), kind: ti.template(),
                      normal: ti.template()):
-        for i in v:
+        for i in range(v.shape[0]):
             self._v0[i] = v[i]
             self._dv0[i] = dv[i]
             self._kind0[i] = kind[i]
@@ -194,7 +194,7 @@ class ImplicitEuler(Integrator):
     @ti.kernel
     def _undo_kernel(self, v: ti.template(), dv: ti.template(), kind: ti.template(),
                      normal: ti.template(), x: ti.template(), x_prev: ti.template()):
-        for i in v:
+        for i in range(v.shape[0]):
             v[i] = self._v0[i]
             dv[i] = self._dv0[i]
             kind[i] = self._kind0[i]
@@ -229,7 +229,7 @@ class ImplicitEuler(Integrator):
 
     @ti.kernel
     def _integrate(self, x: ti.template(), v: ti.template(), dv: ti.template(), dt: float):
-        for i in x:
+        for i in range(x.shape[0]):
             if self.model.inv_mass[i] == 0.0:
                 v[i] = ti.Vector.zero(float, 3)
                 dv[i] = ti.Vector.zero(float, 3)

@@ -82,9 +82,9 @@ class BlockSparseMatrix:
 
     @ti.kernel
     def clear(self):
-        for k in self.blocks:
+        for k in range(self.blocks.shape[0]):
             self.blocks[k] = ti.Matrix.zero(float, 3, 3)
-        for i in self.rhs:
+        for i in range(self.rhs.shape[0]):
             self.rhs[i] = ti.Vector.zero(float, 3)
 
     @ti.kernel
