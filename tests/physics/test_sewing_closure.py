@@ -67,10 +67,9 @@ def test_lifted_attraction_pulls_both_toward_the_lifted_target():
         assert np.linalg.norm(f[i]) > 0.99 * 7.0 * m
 
 
-def test_zipped_pairs_are_pulled_shut_at_the_closing_speed():
-    """Panels 3 cm apart, no attraction: zipped, they close as the rest length shrinks
-    (3 cm at 0.1 m/s: about 0.3 s) and are sewn."""
-    model, _ = facing_panels(3, 0.04, 0.03, tolerance=3e-3)
+def _without_attraction(model):
+    """(seams, state, control, integrator) of ``model``, no gravity, every pair open and not
+    attracted, the seams updated once."""
     seams = model.seams
     state, control = model.state(), Control()
     control.set_gravity(False)
@@ -78,6 +77,14 @@ def test_zipped_pairs_are_pulled_shut_at_the_closing_speed():
     seams.enable_attraction(False)
     integ = make_integrator("implicit", model)
     seams.update(state)
+    return seams, state, control, integ
+
+
+def test_zipped_pairs_are_pulled_shut_at_the_closing_speed():
+    """Panels 3 cm apart, no attraction: zipped, they close as the rest length shrinks
+    (3 cm at 0.1 m/s: about 0.3 s) and are sewn."""
+    model, _ = facing_panels(3, 0.04, 0.03, tolerance=3e-3)
+    seams, state, control, integ = _without_attraction(model)
     assert seams.start_closing(state, 0.1) == seams.pair_count
     gaps = []
     for _ in range(30):  # 0.5 s
@@ -103,13 +110,7 @@ def test_zipping_one_seam_leaves_the_others_to_the_attraction():
     b.add_seam("left", oa + left, ob + left)
     b.add_seam("right", oa + right, ob + right)
     model = b.finalize(sewing_tolerance=3e-3)
-    seams = model.seams
-    state, control = model.state(), Control()
-    control.set_gravity(False)
-    seams.reset()
-    seams.enable_attraction(False)
-    integ = make_integrator("implicit", model)
-    seams.update(state)
+    seams, state, control, integ = _without_attraction(model)
     assert seams.start_closing(state, 0.1, [1]) == n
     for _ in range(30):  # 0.5 s: 3 cm at 0.1 m/s takes 0.3 s
         integ.step(state, control, 1.0 / 60.0)
