@@ -16,21 +16,15 @@ It applies to the Taichi versions this project pins (1.7) and leaves others alon
 
 from __future__ import annotations
 
-import taichi as ti
-
-_installed = False
+from app.taichi_patch import taichi_1_7_patch
 
 
-def memoise_source_positions() -> bool:
+@taichi_1_7_patch
+def memoise_source_positions() -> None:
     """Make Taichi's ``get_pos_info`` look its texts up; returns whether it was installed.
 
     Idempotent; a no-op (False) on a Taichi other than 1.7, whose frontend this wraps.
     """
-    global _installed
-    if _installed:
-        return True
-    if tuple(ti.__version__[:2]) != (1, 7):
-        return False
     from taichi.lang.ast.ast_transformer_utils import ASTTransformerContext
 
     original = ASTTransformerContext.get_pos_info
@@ -50,5 +44,3 @@ def memoise_source_positions() -> bool:
 
     get_pos_info.original = original  # for the tests: the text it would have made
     ASTTransformerContext.get_pos_info = get_pos_info
-    _installed = True
-    return True

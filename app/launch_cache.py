@@ -31,9 +31,9 @@ from __future__ import annotations
 import weakref
 
 import numpy as np
-import taichi as ti
 
-_installed = False
+from app.taichi_patch import taichi_1_7_patch
+
 _PRIMITIVE = (int, float, bool, str, type(None))
 _FLOAT, _INT = 0, 1
 
@@ -41,20 +41,21 @@ _FLOAT, _INT = 0, 1
 class _Launch:
     """What a cached call needs: compiled kernel and data, scalar slots, template checks."""
 
-    __slots__ = ("runtime", "prog", "t_kernel", "data", "scalars", "refs", "fields")
+    __slots__ = ("runtime", "t_kernel", "data", "scalars", "refs", "fields")
 
-    def __init__(self, runtime, prog, t_kernel, data, scalars, refs, fields):
+    def __init__(self, runtime, t_kernel, data, scalars, refs, fields):
         self.runtime = runtime
-        self.prog = prog
         self.t_kernel = t_kernel
         self.data = data
         self.scalars = scalars  # ((argument index, launch index, _FLOAT | _INT), ...)
         self.refs = refs  # ((argument index, weak reference), ...) of the template objects
-        self.fields = fields  # the runtime's field count when this was made
+        # fields declared since the runtime last materialised (Taichi clears its list then):
+        # a launch with more pending takes Taichi's path, which materialises them
+        self.fields = fields
 
 
-def _template_key(args, slots) -> tuple | None:
-    """Identity key of the template arguments, or None if one cannot be keyed cheaply."""
+def _template_key(args, slots) -> tuple:
+    """Key of the template arguments: (type, value) of primitives, ``id`` of objects."""
     key = []
     for i in slots:
         a = args[i]
@@ -88,14 +89,10 @@ def _scalar_plan(kernel) -> tuple | None:
     return tuple(plan)
 
 
-def cache_kernel_launches() -> bool:
+@taichi_1_7_patch
+def cache_kernel_launches() -> None:
     """Make Taichi kernels reuse their argument handling between calls; returns whether it
     was installed. Idempotent; a no-op (False) on a Taichi other than 1.7."""
-    global _installed
-    if _installed:
-        return True
-    if tuple(ti.__version__[:2]) != (1, 7):
-        return False
     from taichi.lang import impl
     from taichi.lang.enums import AutodiffMode
     from taichi.lang.exception import handle_exception_from_cpp
@@ -133,7 +130,7 @@ def cache_kernel_launches() -> bool:
                             return original(self, *args)
                         ctx.set_arg_int((j,), int(v))
                 try:
-                    launch.prog.launch_kernel(launch.data, ctx)
+                    runtime.prog.launch_kernel(launch.data, ctx)
                 except Exception as e:  # as Taichi's own launch reports it
                     raise handle_exception_from_cpp(e) from None
                 return None
@@ -156,11 +153,9 @@ def cache_kernel_launches() -> bool:
         t_kernel = self.compiled_kernels[instance_key]
         prog = runtime.prog
         data = prog.compile_kernel(prog.config(), prog.get_device_caps(), t_kernel)
-        cache[key] = _Launch(runtime, prog, t_kernel, data, plan, tuple(refs),
+        cache[key] = _Launch(runtime, t_kernel, data, plan, tuple(refs),
                              len(runtime.global_vars))
         return result
 
     call.original = original
     Kernel.__call__ = call
-    _installed = True
-    return True

@@ -25,22 +25,16 @@ stay parallel.
 
 from __future__ import annotations
 
-import taichi as ti
-
-_installed = False
+from app.taichi_patch import taichi_1_7_patch
 
 
-def serialise_range_fors() -> bool:
+@taichi_1_7_patch
+def serialise_range_fors() -> None:
     """Mark every range-for compiled from now on as serial; returns whether it is installed.
 
     Idempotent; a no-op (False) on a Taichi other than 1.7, whose frontend this wraps. Call
     it before the first kernel compiles (kernels compiled earlier keep their parallel loops).
     """
-    global _installed
-    if _installed:
-        return True
-    if tuple(ti.__version__[:2]) != (1, 7):
-        return False
     from taichi.lang.ast.ast_transformer import ASTTransformer
 
     def serial(build):
@@ -53,10 +47,8 @@ def serialise_range_fors() -> bool:
 
     for name in ("build_range_for", "build_ndrange_for", "build_grouped_ndrange_for"):
         setattr(ASTTransformer, name, serial(getattr(ASTTransformer, name)))
-    _installed = True
-    return True
 
 
 def installed() -> bool:
     """Whether range-fors are being compiled serial in this process."""
-    return _installed
+    return serialise_range_fors.installed()

@@ -163,7 +163,6 @@ class GarmentSimulation:
         self.open_pairs, self.max_gap = 0, 0.0
         self.lifted = 0
         self.max_depth = 0.0
-        self.zipped = 0
         self._progress_time: np.ndarray | None = None  # per seam: when it last sewed a pair [s]
         self._progress_open: np.ndarray | None = None  # per seam: its open pairs then
         self._seam_zipped: np.ndarray | None = None  # per seam: zipped
@@ -347,7 +346,7 @@ class GarmentSimulation:
         stalled = ((open_now > 0) & ~self._seam_zipped
                    & (t - self._progress_time >= st.zip_stall_s - 1e-9))
         if stalled.any():
-            self.zipped += self.seams.start_closing(self.state, st.zip_speed,
+            self.seams.start_closing(self.state, st.zip_speed,
                                                     list(np.flatnonzero(stalled)))
             self._seam_zipped |= stalled
 
