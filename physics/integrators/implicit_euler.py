@@ -15,7 +15,7 @@ when a stretch changed too much): with ``max_strain_change`` set, a step after w
 thread's tensile strain grew by more than that is undone before the colliders respond and
 retried in substeps as many halvings finer as should bring the growth under the limit (at
 least one, at most ``max_halvings`` in all); the substeps after it stay as fine, and two
-clean substeps in a row double them again. One Newton step
+clean substeps in a row (each grew by at most half the limit) double them again. One Newton step
 linearises the threads where they are: a thread turned through a large angle within one
 step (a cloth falling past the rim of its contact with a sphere at a few cm per step, with
 threads under a cm long) is seen as barely stretched, and the next step finds it stretched
@@ -129,9 +129,14 @@ class ImplicitEuler(Integrator):
         # by g > L (L = max_strain_change) is undone and retried k levels finer, k the
         # halvings that bring g under L if the growth is proportional to the substep (as it
         # is at an impact: 58, 31 and 15 % for 1/30, 1/60 and 1/120 s at N = 128), k =
-        # ⌈log₂(g/L)⌉, at least 1. The substeps after it stay as fine, within the step as
-        # across steps, and two clean ones in a row double them again. Every failed attempt
-        # costs a solve, and so does a substep smaller than it need be.
+        # ⌈log₂(g/L)⌉, at least 1, counted from the size the substep had (one that the
+        # step's end cut short is finer than its level). The substeps after it stay as fine,
+        # within the step as across steps, and two clean ones in a row double them again,
+        # clean meaning a growth of at most L/2, which the double size should keep under L
+        # (a substep that grew by more than that was, doubled, rejected: on the drop scene
+        # at N = 128 four of its seven rejections came after substeps that grew by 0.10 to
+        # 0.15 with L = 0.10, at the finest level, which is never rejected). Every failed
+        # attempt costs a solve, and so does a substep smaller than it need be.
         top = self.max_halvings
         unit = dt / 2 ** top
         left = 2 ** top
@@ -147,17 +152,18 @@ class ImplicitEuler(Integrator):
                 if check:
                     self._keep(state)
                 rep = self._step(state, control, units * unit, check=check)
+                g = self._growth / self.max_strain_change
                 if rep is None:
                     self.halvings += 1
                     self._undo(state)
-                    g = self._growth / self.max_strain_change
                     need = math.ceil(math.log2(g)) if math.isfinite(g) else top
-                    self._level = min(level + max(need, 1), top)
+                    size_level = top - (units.bit_length() - 1)  # units: a power of two
+                    self._level = min(size_level + max(need, 1), top)
                     self._clean = 0
                     continue
                 reports.append(rep)
                 left -= units
-                self._clean += 1
+                self._clean = self._clean + 1 if g <= 0.5 else 0
                 if level > 0 and self._clean >= 2:
                     self._level = level - 1
                     self._clean = 0
@@ -203,8 +209,8 @@ class ImplicitEuler(Integrator):
 
     def _step(self, state, control, dt: float, *, check: bool) -> StepReport | None:
         """One linearised step; None (nothing responded yet) when ``check`` finds a thread's
-        strain changed by more than ``max_strain_change`` (the change is left in
-        ``self._growth`` [-])."""
+        strain changed by more than ``max_strain_change`` (the change, measured on every
+        step while ``max_strain_change`` is set, is left in ``self._growth`` [-])."""
         self._before(state, dt)
         self.assemble(state, control, dt)
         if not self.warm_start:
@@ -215,9 +221,9 @@ class ImplicitEuler(Integrator):
                              absolute_tolerance=atol, positions=state.x)
         self._lap("solve")
         self._integrate(state.x, state.v, state.dv, dt)
-        if check:
+        if self.max_strain_change > 0.0:
             self._growth = self.model.stretch.max_strain_change(state.x, state.x_prev)
-            if not self._growth <= self.max_strain_change:  # NaN fails too
+            if check and not self._growth <= self.max_strain_change:  # NaN fails too
                 self._lap("other")
                 return None
         self._after(state, dt)

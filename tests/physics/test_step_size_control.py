@@ -16,6 +16,7 @@ from physics.control import Control
 from physics.errors import PhysicsInputError
 from physics.fabric import get_fabric
 from physics.integrators import make_integrator
+from physics.integrators.base import StepReport
 from physics.material import Material
 from tests.physics.collision.scenes import panel
 
@@ -64,6 +65,66 @@ def test_without_it_one_step_stretches_the_rim_far_past_emt():
     worst, halvings = _largest_strain(0.0)
     assert halvings == 0
     assert worst > 5.0 * EMT  # the scene needs the control
+
+
+LIMIT = 0.1  # max_strain_change of the scripted runs [-]
+
+
+def _scripted(growth_per_step, steps: int = 6):
+    """Run the control over ``steps`` steps of DT with the solver replaced by a script: a
+    substep of size h starting at time t grows the strain by growth_per_step(t)·h/DT (the
+    growth proportional to the substep, as at an impact). Returns the attempts, as
+    (start time in units of DT/8, size in those units, rejected), and the halvings."""
+    integ = make_integrator("implicit", panel(2, 0.1, (0, 0, 0), (1, 0, 0),
+                                              (0, 0, 1)).finalize(),
+                            max_strain_change=LIMIT)
+    clock = [0.0]
+    attempts = []
+
+    def step(state, control, dt, *, check):
+        integ._growth = growth_per_step(clock[0]) * dt / DT
+        rejected = check and integ._growth > LIMIT
+        attempts.append((round(clock[0] / DT * 8), round(dt / DT * 8), rejected))
+        if rejected:
+            return None
+        clock[0] += dt
+        return StepReport(dt=dt)
+
+    integ._step = step
+    integ._keep = integ._undo = lambda state: None
+    for _ in range(steps):
+        integ.step(None, None, DT)
+    return attempts, integ.halvings
+
+
+def test_substeps_that_would_fail_doubled_are_not_doubled():
+    # Every full step would grow by 1.2 L, every half step by 0.6 L: once halved, the
+    # control keeps halves (doubled they fail) instead of retrying full steps.
+    attempts, halvings = _scripted(lambda t: 1.2 * LIMIT)
+    assert halvings == 1
+    assert [size for _, size, rejected in attempts if not rejected] == [4] * 12
+
+
+def test_halves_double_again_where_the_growth_allows():
+    # After the impact (the first step) the growth drops to 0.2 L a step: the control
+    # returns to full steps.
+    attempts, halvings = _scripted(lambda t: 1.2 * LIMIT if t < DT else 0.2 * LIMIT)
+    assert halvings == 1
+    assert attempts[-1] == (40, 8, False)
+
+
+def test_a_rejected_substep_cut_short_by_the_step_end_is_retried_smaller():
+    # Halves from the start; the growth drops, so two clean halves (at 0.5 and 1.0 DT)
+    # double the substeps at the second step's middle, where its end cuts the full size to
+    # a half; there the growth jumps to 3 L a step. The rejected half must be retried
+    # finer (a quarter: 0.75 L), not as the same half again.
+    def growth(t):
+        if t < 0.5 * DT - 1e-12:
+            return 1.2 * LIMIT
+        return 0.2 * LIMIT if t < 1.5 * DT - 1e-12 else 3.0 * LIMIT
+
+    attempts, _ = _scripted(growth, steps=2)
+    assert [a for a in attempts if a[0] == 12] == [(12, 4, True), (12, 2, False)], attempts
 
 
 def test_bad_limit():
