@@ -34,16 +34,19 @@ def gather_plan(targets: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray
     ----------
     targets : (E,) int, the target (slot or particle) of every entry, entries numbered as they
         are stored and in the order their sums must take (interaction-major: entry (k, p, r)
-        is (k·q + p)·q + r)
+        is (k·q + p)·q + r); −1: the entry is not summed anywhere (a block below the
+        diagonal of a symmetric matrix, physics.linalg.bsr)
 
     Returns
     -------
-    entry : (E,) int32, the entries grouped by target, ascending within each target
+    entry : (E',) int32, the summed entries grouped by target, ascending within each target
     target : (T,) int32, the distinct targets, ascending
     ptr : (T + 1,) int32, target t sums entries entry[ptr[t]] .. entry[ptr[t + 1] − 1]
     """
     targets = np.asarray(targets, dtype=np.int64).ravel()
     entry = np.argsort(targets, kind="stable").astype(np.int32)
+    entry = entry[targets[entry] >= 0]
+    targets = targets[targets >= 0]
     target, counts = np.unique(targets, return_counts=True)
     ptr = np.zeros(len(target) + 1, dtype=np.int32)
     np.cumsum(counts, out=ptr[1:])
@@ -54,12 +57,13 @@ def load_gather_plan(plan: tuple[np.ndarray, np.ndarray, np.ndarray], entry_fiel
                      target_field, ptr_field) -> int:
     """Copy a :func:`gather_plan` into Taichi fields; returns the number of targets.
 
-    ``entry_field`` has exactly one element per entry;
-    ``target_field`` and ``ptr_field`` may be longer than the plan (worst-case sized: the
-    unused tail gets empty lists).
+    ``entry_field``, ``target_field`` and ``ptr_field`` may be longer than the plan
+    (worst-case sized: the unused tail gets empty lists).
     """
     entry, target, ptr = plan
-    entry_field.from_numpy(entry.reshape(entry_field.shape))
+    e = np.zeros(entry_field.shape[0], dtype=np.int32)
+    e[:len(entry)] = entry
+    entry_field.from_numpy(e)
     t = np.zeros(target_field.shape[0], dtype=np.int32)
     t[:len(target)] = target
     p = np.full(ptr_field.shape[0], ptr[-1], dtype=np.int32)

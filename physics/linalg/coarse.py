@@ -29,6 +29,7 @@ from scipy.sparse.csgraph import reverse_cuthill_mckee
 from threadpoolctl import ThreadpoolController
 
 from physics.linalg.backend import on_cpu
+from physics.linalg.bsr import storage_entries
 from physics.linalg.filter import apply_filter, filter_matrix
 from physics.state import FREE
 
@@ -213,7 +214,7 @@ class CoarseSpace:
             self.members.from_numpy(members.astype(np.int32))
         self.fine_ptr.from_numpy(np.append(start, len(fine)).astype(np.int32))
         if len(fine):
-            self.fine_slot.from_numpy(fine.astype(np.int32))
+            self.fine_slot.from_numpy(storage_entries(row_ptr, col)[fine].astype(np.int32))
             self.fine_row.from_numpy(rows[fine].astype(np.int32))
             self.fine_col.from_numpy(col[fine].astype(np.int32))
 
@@ -262,7 +263,7 @@ class CoarseSpace:
                 # T = [I | −[d]×]: the top rows are B T_j = [B | −B[d_j]×] (row r of
                 # −B[d]× is d × row r of B), the bottom rows [d_i]× B T_j (column c is
                 # d_i × column c of the top).
-                blk = A.blocks[self.fine_slot[k]]
+                blk = A.block(self.fine_slot[k])
                 if kind[i] != FREE:
                     blk = filter_matrix(kind[i], normal[i]) @ blk
                 if kind[j] != FREE:

@@ -23,6 +23,7 @@ any grid are one-particle lines (block-Jacobi). Units: those of A⁻¹ (A's bloc
 import numpy as np
 import taichi as ti
 
+from physics.linalg.bsr import storage_entries
 from physics.linalg.filter import apply_filter, filter_matrix
 
 
@@ -69,14 +70,15 @@ class LinePreconditioner:
         line_ptr, order = thread_lines(particle_count, grids)
         n = particle_count
         m = len(order)
-        # Slot of block A[order[k], order[k − 1]] (−1 at each line's start or if absent).
+        # Block A[order[k], order[k − 1]] as its storage entry code (physics.linalg.bsr:
+        # 2·slot + transposed), −1 at each line's start or if absent.
         row_ptr = np.asarray(row_ptr, dtype=np.int64)
         col = np.asarray(col, dtype=np.int64)
         key = np.repeat(np.arange(n), np.diff(row_ptr)) * n + col  # sorted (CSR, sorted cols)
         prev = np.concatenate([[0], order[:-1]]).astype(np.int64)
         want = order.astype(np.int64) * n + prev
         pos = np.clip(np.searchsorted(key, want), 0, len(key) - 1)
-        lower = np.where(key[pos] == want, pos, -1)
+        lower = np.where(key[pos] == want, storage_entries(row_ptr, col)[pos], -1)
         lower[line_ptr[:-1]] = -1
         # Each particle's place in its row line (first half) and column line (second half).
         where = np.zeros((2, n), dtype=np.int32)
@@ -108,9 +110,9 @@ class LinePreconditioner:
                 s = filter_matrix(kind[i], normal[i])
                 d = s @ A.blocks[A.diag_slot[i]] @ s + ti.Matrix.identity(float, 3) - s
                 lk = ti.Matrix.zero(float, 3, 3)
-                slot = self.lower[k]
-                if slot >= 0:
-                    e = s @ A.blocks[slot] @ s_prev
+                code = self.lower[k]
+                if code >= 0:
+                    e = s @ A.block(code) @ s_prev
                     lk = e @ inv_prev
                     d_cut = d
                     d = d - lk @ e.transpose()

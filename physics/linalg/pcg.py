@@ -53,7 +53,7 @@ class SolveReport:
 
 @ti.data_oriented
 class PCGSolver:
-    """Matrix-free PCG over a block-sparse matrix (its gather matvec), buffers allocated once.
+    """PCG over a block-sparse matrix (its row-by-row product), buffers allocated once.
 
     Parameters
     ----------
@@ -130,9 +130,10 @@ class PCGSolver:
             self.scalars[k] = 0.0
         # The reductions run serially, in particle order: a parallel float sum's order (and
         # its last bits) depends on thread timing, and with it the tolerance and the solve.
+        A.clear_product(self.q, self.n)  # q: the product's partial sums (free until then)
         ti.loop_config(serialize=True)
         for i in range(self.n):
-            ax = A.row_product(i, x)
+            ax = A.product_row(i, x, self.q)
             if ti.static(fused):
                 ax += term.row_gather(i, x)
             if ti.static(extra):
@@ -199,8 +200,9 @@ class PCGSolver:
         """
         m = self.n if self.scalars[DONE] == 0.0 else 0
         self.scalars[CQ] = 0.0
+        A.clear_product(self.q, m)
         for i in range(m):
-            ac = A.row_product(i, self.c)
+            ac = A.product_row(i, self.c, self.q)
             if ti.static(fused):
                 ac += term.row_gather(i, self.c)
             if ti.static(extra):

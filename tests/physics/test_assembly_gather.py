@@ -1,10 +1,12 @@
 """Two-phase (write, then gather) assembly of the implicit system (physics.forces.assembly).
 
 Reference: the system assembled in numpy from every interaction's local forces and Jacobians
-(read from the force's own ``evaluate`` by a test kernel) with ``np.add.at`` into the slots of
-an independently built BSR pattern, and the external forces from their formulas with numpy
-vertex normals. Two panels joined by a seam carry every interaction kind: stretch, shear,
-bending, seam pairs (open, sewn and closing) and seam bending.
+(read from the force's own ``evaluate`` by a test kernel) with ``np.add.at`` into a dense matrix
+at their particles' rows and columns (both triangles: the system stores only the upper one,
+so this also checks that every interaction's blocks are symmetric), and the external forces
+from their formulas with numpy vertex normals. Two panels joined by a seam carry every
+interaction kind: stretch, shear, bending, seam pairs (open, sewn and closing) and seam
+bending.
 """
 
 import numpy as np
@@ -13,7 +15,6 @@ import taichi as ti
 from physics.forces.assembly import gather_plan
 from physics.forces.external import ExternalForces
 from physics.forces.seam import CLOSING, GAIN, OPEN, OPEN_DAMPING_RATE, SEWN
-from physics.linalg.bsr import build_pattern
 from tests.physics.finite_differences import scratch_fields
 from tests.physics.test_sewing import facing_panels
 
@@ -62,14 +63,15 @@ def _scene():
 
 
 def _assemble(scene) -> tuple[np.ndarray, np.ndarray]:
-    """The implicit integrator's force assembly (all interactions, then external forces)."""
+    """The implicit integrator's force assembly (all interactions, then external forces):
+    the system as a dense matrix, and its right-hand side."""
     sys = scene["model"].system
     sys.clear()
     for force in scene["model"].forces:
         force.assemble(scene["x"], scene["v"], sys, psd=True, **COEFFS)
     scene["external"].assemble(scene["x"], scene["v"], sys, GRAVITY, a_m=1.0,
                                a_v=COEFFS["a_v"], b_f=COEFFS["b_f"])
-    return sys.blocks.to_numpy(), sys.rhs.to_numpy()
+    return sys.to_dense(), sys.rhs.to_numpy()
 
 
 def _numpy_normals(x: np.ndarray, tris: np.ndarray) -> np.ndarray:
@@ -81,14 +83,14 @@ def _numpy_normals(x: np.ndarray, tris: np.ndarray) -> np.ndarray:
 
 
 def _reference(scene) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(blocks, rhs, f): the system and the explicit forces summed in numpy."""
+    """(dense matrix, rhs, f): the system and the explicit forces summed in numpy, every
+    interaction's blocks added at their particles' rows and columns."""
     model, x0, v0 = scene["model"], scene["x0"], scene["v0"]
     n = model.particle_count
-    _, _, diag, slots = build_pattern(n, [force.indices for force in model.forces])
-    blocks = np.zeros((model.system.nnz, 3, 3))
+    blocks = np.zeros((n, n, 3, 3))
     rhs = np.zeros((n, 3))
     f = np.zeros((n, 3))
-    for force, sl in zip(model.forces, slots, strict=True):
+    for force in model.forces:
         fields = scene["local"][id(force)]
         _local_terms(force, scene["x"], scene["v"], *fields)
         F, jx, jv = (field.to_numpy() for field in fields)
@@ -98,7 +100,7 @@ def _reference(scene) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             for r in range(q):
                 bx = jx[:, 3 * p:3 * p + 3, 3 * r:3 * r + 3]
                 bv = jv[:, 3 * p:3 * p + 3, 3 * r:3 * r + 3]
-                np.add.at(blocks, sl[:, p, r], COEFFS["a_v"] * bv + COEFFS["a_x"] * bx)
+                np.add.at(blocks, (idx[:, p], idx[:, r]), COEFFS["a_v"] * bv + COEFFS["a_x"] * bx)
                 jxv += np.einsum("kij,kj->ki", bx, v0[idx[:, r]])
             np.add.at(rhs, idx[:, p], COEFFS["b_f"] * F[:, p] + COEFFS["b_x"] * jxv)
             np.add.at(f, idx[:, p], F[:, p])
@@ -106,11 +108,12 @@ def _reference(scene) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     nrm = _numpy_normals(x0, model.triangles_np)
     c = model.material.air_drag * model.area_np
     m = model.mass_np
-    blocks[diag] += m[:, None, None] * np.eye(3) \
+    diag = np.arange(n)
+    blocks[diag, diag] += m[:, None, None] * np.eye(3) \
         + COEFFS["a_v"] * (-c[:, None, None] * np.einsum("ki,kj->kij", nrm, nrm))
     drag = -c[:, None] * np.sum(nrm * v0, axis=1, keepdims=True) * nrm
     rhs += COEFFS["b_f"] * (m[:, None] * np.asarray(GRAVITY) + drag)
-    return blocks, rhs, f
+    return blocks.transpose(0, 2, 1, 3).reshape(3 * n, 3 * n), rhs, f
 
 
 def test_gather_plan_orders_entries_by_target_then_entry():
@@ -154,7 +157,7 @@ def test_assembly_is_bit_identical_on_reassembly():
     for force in scene["model"].forces:
         force.assemble(scene["x"], scene["v"], sys, a_v=1.0, a_x=2.0, b_f=3.0, b_x=4.0,
                        psd=True)
-    assert not np.array_equal(sys.blocks.to_numpy(), blocks1)
+    assert not np.array_equal(sys.to_dense(), blocks1)
     blocks2, rhs2 = _assemble(scene)
     assert np.array_equal(blocks1, blocks2) and np.array_equal(rhs1, rhs2)
 
