@@ -93,6 +93,7 @@ def _measure(n: int, frames: int, repeat: int, precision: str) -> dict:
                      "solve_iterations": iterations[name, 2], "solve_ms": m[2]}
     out["particles"] = model.particle_count
     out["blocks"] = int(system.nnz)
+    out["stored_blocks"] = int(system.stored)
     return out
 
 
@@ -121,7 +122,8 @@ def main() -> None:
             tail = (done.stderr.strip().splitlines() or ["no output"])[-1]
             raise SystemExit(f"cg_breakdown.py: N = {n} failed: {tail}")
         fig = json.loads(done.stdout.strip().splitlines()[-1])
-        print(f"N = {n}: {fig['particles']} particles, {fig['blocks']} blocks")
+        print(f"N = {n}: {fig['particles']} particles, {fig['blocks']} blocks "
+              f"({fig['stored_blocks']} stored)")
         print(f"  {'preconditioner':14s} {'set-up ms':>10s} {'ms/iteration':>13s} "
               f"{'solve its':>10s} {'solve ms':>9s}")
         for name in PRECONDITIONERS:
