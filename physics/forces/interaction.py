@@ -77,7 +77,9 @@ class InteractionSet:
     def set_slots(self, slots: np.ndarray) -> None:
         """Store the gather lists of the block slot of every (particle a, particle b) pair.
 
-        ``slots`` : (count, q, q) int, slot in the system's BSR pattern of block (a, b).
+        ``slots`` : (count, q, q) int, storage slot in the system's matrix of block (a, b),
+        or −1 for a block below the diagonal (the matrix stores its upper triangle; the
+        interaction's block (b, a), its transpose, is the one added: physics.linalg.bsr).
         """
         if self.count:
             plan = gather_plan(np.asarray(slots).reshape(self.count, -1))
