@@ -346,8 +346,7 @@ class GarmentSimulation:
         stalled = ((open_now > 0) & ~self._seam_zipped
                    & (t - self._progress_time >= st.zip_stall_s - 1e-9))
         if stalled.any():
-            self.seams.start_closing(self.state, st.zip_speed,
-                                                    list(np.flatnonzero(stalled)))
+            self.seams.start_closing(self.state, st.zip_speed, list(np.flatnonzero(stalled)))
             self._seam_zipped |= stalled
 
     # -- results ------------------------------------------------------------------------------

@@ -15,8 +15,8 @@ when a stretch changed too much): with ``max_strain_change`` set, a step after w
 thread's tensile strain grew by more than that is undone before the colliders respond and
 retried in substeps as many halvings finer as should bring the growth under the limit (at
 least one, at most ``max_halvings`` in all); the substeps after it stay as fine, and two
-clean substeps in a row (each grew by at most half the limit) double them again. One Newton step
-linearises the threads where they are: a thread turned through a large angle within one
+clean substeps in a row (each grew by at most half the limit) double them again. One Newton
+step linearises the threads where they are: a thread turned through a large angle within one
 step (a cloth falling past the rim of its contact with a sphere at a few cm per step, with
 threads under a cm long) is seen as barely stretched, and the next step finds it stretched
 far into the stiff part of the tensile law.
