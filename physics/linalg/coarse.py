@@ -8,7 +8,8 @@ velocities [m/s]); filtered, P_i = S_i [I | −[(x_i − x̄_I)/ρ_I]×]. The co
     A_c = Pᵀ (S A S) P
 
 is rebuilt every solve (A changes every step): a Taichi gather over the fine blocks of each
-coarse 6×6 block (no atomics); numpy scatters it into a matrix, decouples the unknowns the
+coarse 6×6 block (a, b), a ≤ b (A_c is symmetric: the lower blocks are their transposes;
+no atomics); numpy scatters it into a matrix, decouples the unknowns the
 filter removed, adds 1e-10 of the largest diagonal entry and factors it. On a CPU backend
 ("factored") the patches are numbered so that A_c is banded, the matrix is LAPACK's band
 storage (filled by one bincount) and the banded Cholesky pbtrf factors it (about m·kd²
@@ -171,7 +172,9 @@ class CoarseSpace:
         self.size = size
         self.kd = kd
         nagg = int(agg.max()) + 1
-        ok = (agg[rows] >= 0) & (agg[col] >= 0)
+        # A_c is symmetric: its blocks (a, b) with a ≤ b only (the upper triangle of patches;
+        # block (b, a) is the transpose), so the assembly reads half the fine blocks.
+        ok = (agg[rows] >= 0) & (agg[col] >= 0) & (agg[rows] <= agg[col])
         fine = np.flatnonzero(ok)
         ckey = agg[rows[fine]] * nagg + agg[col[fine]]
         order = np.argsort(ckey, kind="stable")
@@ -184,7 +187,7 @@ class CoarseSpace:
         self.n = n
         self.patch_count = nagg
         self.m = DOF * nagg
-        self.block_count = len(ukey)
+        self.block_count = len(ukey)  # blocks (a, b), a ≤ b
         self.block_rows = (ukey // nagg).astype(np.int64)
         self.block_cols = (ukey % nagg).astype(np.int64)
         self.patch = ti.field(ti.i32, n)
@@ -298,14 +301,16 @@ class CoarseSpace:
             self._invert_dense(blocks)
 
     def _band_plan(self) -> None:
-        """Where every entry of the coarse blocks goes in LAPACK's lower band storage
-        ab[i − j, j] = ½ (A_c[i, j] + A_c[j, i]) (i ≥ j): its flat position and weight."""
+        """Where every entry of the coarse blocks (a, b), a ≤ b, goes in LAPACK's lower band
+        storage ab[i − j, j] = A_c[i, j] (i ≥ j; A_c[j, i] of an upper block; within a
+        diagonal block the mean of the two): its flat position and weight."""
         p, q = np.meshgrid(np.arange(DOF), np.arange(DOF), indexing="ij")
         i = DOF * self.block_rows[:, None, None] + p[None]
         j = DOF * self.block_cols[:, None, None] + q[None]
         lo, hi = np.minimum(i, j), np.maximum(i, j)
+        same = (self.block_rows == self.block_cols)[:, None, None]
         self._band_target = ((hi - lo) * self.m + lo).ravel()
-        self._band_weight = np.where(i == j, 1.0, 0.5).ravel()
+        self._band_weight = np.where(same & (i != j), 0.5, 1.0).ravel()
         self._band_size = (self.kd + 1) * self.m
 
     def _factor_band(self, blocks: np.ndarray) -> None:
@@ -342,9 +347,11 @@ class CoarseSpace:
     def _invert_dense(self, blocks: np.ndarray) -> None:
         nagg = self.patch_count
         dense = np.zeros((nagg, DOF, nagg, DOF))
-        dense[self.block_rows, :, self.block_cols, :] = blocks
+        dense[self.block_rows, :, self.block_cols, :] = blocks  # a ≤ b; a = b counted twice
         dense = dense.reshape(self.m, self.m)
-        dense = 0.5 * (dense + dense.T)
+        dense = dense + dense.T
+        patch_of = np.repeat(np.arange(nagg), DOF)
+        dense[patch_of[:, None] == patch_of[None, :]] *= 0.5
         diag = np.diag(dense).copy()
         top = float(diag.max())
         if not top > 0.0:

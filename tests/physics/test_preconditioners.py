@@ -223,7 +223,9 @@ def test_coarse_level_is_the_galerkin_product_of_rigid_patch_motions():
     a_c = p.T @ model.system.to_dense() @ p
     blocks = coarse.blocks.to_numpy()
     got = np.zeros((coarse.patch_count, DOF, coarse.patch_count, DOF))
-    got[coarse.block_rows, :, coarse.block_cols, :] = blocks
+    got[coarse.block_rows, :, coarse.block_cols, :] = blocks  # the blocks (a, b), a ≤ b
+    assert (coarse.block_rows <= coarse.block_cols).all()
+    got[coarse.block_cols, :, coarse.block_rows, :] = np.transpose(blocks, (0, 2, 1))
     got = got.reshape(coarse.m, coarse.m)
     assert np.abs(got - a_c).max() <= 1e-10 * np.abs(a_c).max()
     a_c = 0.5 * (a_c + a_c.T) + 1e-10 * np.diag(a_c).max() * np.eye(coarse.m)
