@@ -30,12 +30,15 @@ class InteractionSet:
     """
 
     arity = 2
-    #: Subclasses whose solver-form Jacobians are rank one, ∂F/∂x = −w_x g gᵀ and
-    #: ∂F/∂v = −w_v g gᵀ with one 3q-vector g, set this and provide
-    #: ``evaluate_rank_one(k, x, v)`` → (F, g as (q, 3), w_x, w_v): the psd assembly then
-    #: writes g and one weight per interaction and the gather forms each block w g_p g_rᵀ,
-    #: where the general path writes q² blocks (the shear: 10 numbers a crossing against 81).
-    rank_one = False
+    #: Subclasses whose solver-form Jacobians are of low rank set ``rank`` (R ≥ 1) and provide
+    #: ``evaluate_low_rank(k, x, v)`` → (F, G, w_x, w_v), G an (R·q, 3) matrix whose rows
+    #: ρq + p are the particle-p parts of R 3q-vectors g_ρ: ∂F/∂x = −w_x Σ_ρ g_ρ g_ρᵀ, and
+    #: ∂F/∂v = −w_v Σ_ρ g_ρ g_ρᵀ, or, where ``damping_pattern`` gives q static weights s,
+    #: ∂F/∂v = −w_v (s sᵀ ⊗ I). The psd assembly then writes G and one or two weights per
+    #: interaction and the gather forms each block, where the general path writes q² blocks
+    #: (the shear, R = 1: 10 numbers a crossing against 81; bending, R = 3: 29).
+    rank = 0
+    damping_pattern: tuple | None = None
 
     def __init__(self, indices: np.ndarray):
         indices = np.asarray(indices, dtype=np.int32).reshape(-1, self.arity)
@@ -47,9 +50,14 @@ class InteractionSet:
         self.idx = ti.field(ti.i32, shape=(n, q))
         self.block_entry = ti.field(ti.i32, n * q * q)  # block entries grouped by slot
         self.force_entry = ti.field(ti.i32, n * q)  # force entries grouped by particle
-        self.block_buf = ti.Matrix.field(3, 3, float, n * q * q)  # rank-one sets: exact form
-        self.rank_g = ti.Vector.field(3, float, n * q if self.rank_one else 1)
-        self.rank_w = ti.field(float, n if self.rank_one else 1)
+        self.block_buf = ti.Matrix.field(3, 3, float, n * q * q)  # low-rank sets: exact form
+        r = self.rank
+        self.rank_g = ti.Vector.field(3, float, n * q * r if r else 1)
+        self.rank_w = ti.field(float, n if r else 1)
+        damp = bool(r) and self.damping_pattern is not None
+        self.damping_apart = damp  # ∂F/∂v = −w_v (s sᵀ ⊗ I), weighted on its own
+        self.rank_wv = ti.field(float, n if damp else 1)  # the damping's weight
+        self.pair_weight = ti.field(float, q * q if damp else 1)  # s_p s_r
         self.force_buf = ti.Vector.field(3, float, n * q)
         self.block_target = ti.field(ti.i32, n * q * q)  # block slots, ascending
         self.block_ptr = ti.field(ti.i32, n * q * q + 1)
@@ -57,6 +65,9 @@ class InteractionSet:
         self.force_ptr = ti.field(ti.i32, n * q + 1)
         self.block_targets = 0  # number of distinct slots (0 until set_slots)
         self.force_targets = 0
+        if damp:
+            sw = np.asarray(self.damping_pattern, dtype=np.float64)
+            self.pair_weight.from_numpy(np.outer(sw, sw).ravel())
         if self.count:
             self.idx.from_numpy(indices)
             self.force_targets = load_gather_plan(gather_plan(indices), self.force_entry,
@@ -99,10 +110,10 @@ class InteractionSet:
     def _assemble(self, x: ti.template(), v: ti.template(), blocks: ti.template(),
                   rhs: ti.template(), a_v: float, a_x: float, b_f: float, b_x: float,
                   psd: ti.template(), block_targets: ti.i32, force_targets: ti.i32):
-        if ti.static(self.rank_one and psd):
-            self._write_rank_one(x, v, a_v, a_x, b_f, b_x)
+        if ti.static(self.rank and psd):
+            self._write_low_rank(x, v, a_v, a_x, b_f, b_x)
             for t in range(block_targets):
-                self._gather_rank_one(t, blocks)
+                self._gather_low_rank(t, blocks)
         else:
             for k in range(self.count):
                 F, jx, jv = self.evaluate(k, x, v, psd)
@@ -116,36 +127,50 @@ class InteractionSet:
                           rhs)
 
     @ti.func
-    def velocity_along(self, k, g, v: ti.template()):
+    def velocity_along(self, k, g, v: ti.template(), row: ti.template()):
         """Σ_p g_p · v[idx[k, p]]: the rate of a quantity whose gradient over interaction k's
-        particles is g ((q, 3) matrix, row p for particle p)."""
+        particles is g (rows row + p of the matrix g, p < q)."""
         rate = 0.0
         for p in ti.static(range(self.arity)):
             vp = v[self.idx[k, p]]
-            rate += g[p, 0] * vp[0] + g[p, 1] * vp[1] + g[p, 2] * vp[2]
+            rate += g[row + p, 0] * vp[0] + g[row + p, 1] * vp[1] + g[row + p, 2] * vp[2]
         return rate
 
     @ti.func
-    def _write_rank_one(self, x: ti.template(), v: ti.template(), a_v: float, a_x: float,
+    def _write_low_rank(self, x: ti.template(), v: ti.template(), a_v: float, a_x: float,
                         b_f: float, b_x: float):
-        """Phase 1 of a rank-one set: g and the block weight −(a_v w_v + a_x w_x) of every
-        interaction, and its forces b_f F_p + b_x (∂F_p/∂x) v = b_f F_p − b_x w_x g_p (g·v)."""
+        """Phase 1 of a low-rank set: the g_ρ and block weights of every interaction,
+        −(a_x w_x + a_v w_v) (and −a_v w_v apart under a damping pattern), and its forces
+        b_f F_p + b_x (∂F_p/∂x) v = b_f F_p − b_x w_x Σ_ρ g_ρ,p (g_ρ·v)."""
         q = ti.static(self.arity)
+        R = ti.static(self.rank)
         for k in range(self.count):
-            F, g, w_x, w_v = self.evaluate_rank_one(k, x, v)
-            gv = self.velocity_along(k, g, v)
-            self.rank_w[k] = -(a_v * w_v + a_x * w_x)
+            F, g, w_x, w_v = self.evaluate_low_rank(k, x, v)
+            if ti.static(not self.damping_apart):
+                self.rank_w[k] = -(a_v * w_v + a_x * w_x)
+            else:
+                self.rank_w[k] = -a_x * w_x
+                self.rank_wv[k] = -a_v * w_v
+            jxv = ti.Matrix.zero(float, q, 3)
+            for rho in ti.static(range(R)):
+                gv = self.velocity_along(k, g, v, rho * q)
+                for p in ti.static(range(q)):
+                    gp = ti.Vector([g[rho * q + p, 0], g[rho * q + p, 1], g[rho * q + p, 2]])
+                    self.rank_g[(k * R + rho) * q + p] = gp
+                    for c in ti.static(range(3)):
+                        jxv[p, c] += gv * gp[c]
             for p in ti.static(range(q)):
-                gp = ti.Vector([g[p, 0], g[p, 1], g[p, 2]])
-                self.rank_g[k * q + p] = gp
                 fp = ti.Vector([F[p, 0], F[p, 1], F[p, 2]])
-                self.force_buf[k * q + p] = b_f * fp - b_x * w_x * gv * gp
+                jp = ti.Vector([jxv[p, 0], jxv[p, 1], jxv[p, 2]])
+                self.force_buf[k * q + p] = b_f * fp - b_x * w_x * jp
 
     @ti.func
-    def _gather_rank_one(self, t, blocks: ti.template()):
-        """Phase 2 of a rank-one set for block slot t: Σ w_k g_p g_rᵀ over its entries
-        (k, p, r), in ascending entry order, onto the slot's current value."""
+    def _gather_low_rank(self, t, blocks: ti.template()):
+        """Phase 2 of a low-rank set for block slot t: Σ w_k Σ_ρ g_ρ,p g_ρ,rᵀ (+ w_v,k s_p s_r I
+        under a damping pattern) over its entries (k, p, r), in ascending entry order, onto
+        the slot's current value."""
         q = ti.static(self.arity)
+        R = ti.static(self.rank)
         s = self.block_target[t]
         acc = blocks[s]
         for e in range(self.block_ptr[t], self.block_ptr[t + 1]):
@@ -153,7 +178,14 @@ class InteractionSet:
             k = entry // (q * q)
             p = (entry // q) % q
             r = entry % q
-            acc += self.rank_w[k] * self.rank_g[k * q + p].outer_product(self.rank_g[k * q + r])
+            outer = ti.Matrix.zero(float, 3, 3)
+            for rho in ti.static(range(R)):
+                base = (k * R + rho) * q
+                outer += self.rank_g[base + p].outer_product(self.rank_g[base + r])
+            acc += self.rank_w[k] * outer
+            if ti.static(self.damping_apart):
+                acc += self.rank_wv[k] * self.pair_weight[p * q + r] * ti.Matrix.identity(
+                    float, 3)
         blocks[s] = acc
 
     def accumulate_forces(self, x, v, f) -> None:

@@ -204,9 +204,21 @@ class SeamBendingForce(BendingForce):
             self.pair.from_numpy(np.asarray(pair, dtype=np.int32).ravel())
 
     @ti.func
-    def evaluate(self, k, x: ti.template(), v: ti.template(), psd: ti.template()):
-        F, jx, jv = BendingForce.evaluate(self, k, x, v, psd)
+    def _on(self, k):
+        """1 once triple k's seam pair is sewn, else 0."""
         on = 0.0
         if self.seams.sewn[self.pair[k]] == SEWN:
             on = 1.0
+        return on
+
+    @ti.func
+    def evaluate(self, k, x: ti.template(), v: ti.template(), psd: ti.template()):
+        F, jx, jv = BendingForce.evaluate(self, k, x, v, psd)
+        on = self._on(k)
         return on * F, on * jx, on * jv
+
+    @ti.func
+    def evaluate_low_rank(self, k, x: ti.template(), v: ti.template()):
+        F, G, w_x, w_v = BendingForce.evaluate_low_rank(self, k, x, v)
+        on = self._on(k)
+        return on * F, G, on * w_x, on * w_v

@@ -77,7 +77,7 @@ class ShearForce(InteractionSet):
     """
 
     arity = 3
-    rank_one = True  # solver form: ∂F/∂x = −k ∇φ∇φᵀ, ∂F/∂v = −β_h k ∇φ∇φᵀ
+    rank = 1  # solver form: ∂F/∂x = −k ∇φ∇φᵀ, ∂F/∂v = −β_h k ∇φ∇φᵀ
 
     def __init__(self, indices, rest_angle, stiffness, damping_time,
                  tension: ShearTension | None = None):
@@ -111,7 +111,7 @@ class ShearForce(InteractionSet):
         return ti.min(ti.max(total / self.reference_tension, self.slack_ratio), 1.0)
 
     @ti.func
-    def evaluate_rank_one(self, k, x: ti.template(), v: ti.template()):
+    def evaluate_low_rank(self, k, x: ti.template(), v: ti.template()):
         """(F, ∇φ, k, β_h k): forces and the solver-form Jacobians −k ∇φ∇φᵀ (stiffness, the
         Gauss–Newton part of :meth:`evaluate`'s psd form) and −β_h k ∇φ∇φᵀ (damping)."""
         o = self.idx[k, 0]
@@ -122,16 +122,16 @@ class ShearForce(InteractionSet):
         if ti.static(self.follows_tension):
             stiff *= self.tension_scale(k, x)
         gphi = dphi * grad
-        rate = self.velocity_along(k, gphi, v)
+        rate = self.velocity_along(k, gphi, v, 0)
         cd = self.damping_time * stiff
         F = -(stiff * (phi - self.rest_angle[k]) + cd * rate) * gphi
         return F, gphi, stiff, cd
 
     @ti.func
     def evaluate(self, k, x: ti.template(), v: ti.template(), psd: ti.template()):
-        """The rank-one terms of :meth:`evaluate_rank_one` as 9×9 Jacobians; the exact ∂F/∂x
+        """The rank-one terms of :meth:`evaluate_low_rank` as 9×9 Jacobians; the exact ∂F/∂x
         (``psd=False``) adds the curvature of φ, −k γ (φ'' ∇c∇cᵀ + φ' ∇²c), γ = φ − φ0."""
-        F, gphi, stiff, cd = self.evaluate_rank_one(k, x, v)
+        F, gphi, stiff, cd = self.evaluate_low_rank(k, x, v)
         jx = ti.Matrix.zero(float, 9, 9)
         jv = ti.Matrix.zero(float, 9, 9)
         for p, i in ti.static(ti.ndrange(3, 3)):
