@@ -97,9 +97,16 @@ class InteractionSet:
             self.block_targets = load_gather_plan(plan, self.block_entry, self.block_target,
                                                   self.block_ptr)
 
+    @ti.func
+    def prepare(self, x: ti.template()):
+        """What several interactions share, computed once at positions x before their loop
+        (nothing here; the shear's arm tensions). Every kernel that evaluates interactions
+        calls it first, at its top level."""
+
     @ti.kernel
     def _accumulate(self, x: ti.template(), v: ti.template(), f: ti.template(),
                     force_targets: ti.i32):
+        self.prepare(x)
         for k in range(self.count):
             F, jx, jv = self.evaluate(k, x, v, False)
             write_forces(k, self.arity, F, self.force_buf)
@@ -110,6 +117,7 @@ class InteractionSet:
     def _assemble(self, x: ti.template(), v: ti.template(), blocks: ti.template(),
                   rhs: ti.template(), a_v: float, a_x: float, b_f: float, b_x: float,
                   psd: ti.template(), block_targets: ti.i32, force_targets: ti.i32):
+        self.prepare(x)
         if ti.static(self.rank and psd):
             self._write_low_rank(x, v, a_v, a_x, b_f, b_x)
             for t in range(block_targets):

@@ -45,6 +45,23 @@ def crossing_angle(xo, xa, xb):
     return ti.acos(c), -1.0 / ti.sqrt(s2), -c / (s2 * ti.sqrt(s2)), grad, hess
 
 
+def _arms(indices: np.ndarray, tension: "ShearTension") -> tuple[np.ndarray, ...]:
+    """The distinct arms of the crossings (o, a, b): their ends (u, 2), rest lengths (u,) [m]
+    and warp weights (u,), and each crossing's two arms (k, 2) (o–a, o–b)."""
+    idx = np.asarray(indices, dtype=np.int64).reshape(-1, 3)
+    o = np.repeat(idx[:, :1], 2, axis=1)
+    lo, hi = np.minimum(o, idx[:, 1:]), np.maximum(o, idx[:, 1:])
+    top = int(idx.max()) + 1 if len(idx) else 1
+    _, first, inv = np.unique((lo * top + hi).ravel(), return_index=True, return_inverse=True)
+    length = np.asarray(tension.arm_length, dtype=np.float64).reshape(-1)
+    warp = np.asarray(tension.arm_warp, dtype=np.float64).reshape(-1)
+    if not (np.array_equal(length, length[first][inv])
+            and np.array_equal(warp, warp[first][inv])):
+        raise ValueError("a shared crossing arm has two rest lengths or grain weights")
+    ends = np.stack([lo.ravel()[first], hi.ravel()[first]], axis=1)
+    return ends, length[first], warp[first], inv.reshape(-1, 2)
+
+
 @dataclass(frozen=True)
 class ShearTension:
     """What a shear that follows the tension needs (see the module docstring).
@@ -86,28 +103,42 @@ class ShearForce(InteractionSet):
         self.damping_time = float(damping_time)
         self.follows_tension = tension is not None
         if tension is not None:
-            n = max(self.count, 1)
-            self.arm_length = ti.Vector.field(2, float, n)
-            self.arm_warp = ti.Vector.field(2, float, n)
+            ends, length, warp, arm_of = _arms(self.indices, tension)
+            self.arm_count = len(ends)
+            u = max(self.arm_count, 1)
+            self.arm_ends = ti.Vector.field(2, ti.i32, u)
+            self.arm_length = ti.field(float, u)
+            self.arm_warp = ti.field(float, u)
+            self.arm_tension = ti.field(float, u)  # T⁺ at the last prepare [N/m]
+            self.arm_of = ti.Vector.field(2, ti.i32, max(self.count, 1))
             self.laws = ti.Vector.field(4, float, 2)
             if self.count:
-                self.arm_length.from_numpy(np.asarray(tension.arm_length, dtype=np.float64))
-                self.arm_warp.from_numpy(np.asarray(tension.arm_warp, dtype=np.float64))
+                self.arm_ends.from_numpy(ends.astype(np.int32))
+                self.arm_length.from_numpy(length)
+                self.arm_warp.from_numpy(warp)
+                self.arm_of.from_numpy(arm_of.astype(np.int32))
             self.laws.from_numpy(np.asarray(tension.laws, dtype=np.float64).reshape(2, 4))
             self.reference_tension = float(tension.reference)
             self.slack_ratio = float(tension.floor)
 
     @ti.func
-    def tension_scale(self, k, x: ti.template()):
-        """s = min(max((T_a⁺ + T_b⁺)/T_G, r), 1) of crossing k at positions x [-]."""
-        o = self.idx[k, 0]
-        total = 0.0
-        for arm in ti.static(range(2)):
-            j = self.idx[k, arm + 1]
-            strain = (x[j] - x[o]).norm() / self.arm_length[k][arm] - 1.0
-            cw = self.arm_warp[k][arm]
-            t, _ = blended_tension(strain, self.laws[0], self.laws[1], cw, 1.0 - cw)
-            total += ti.max(t, 0.0)
+    def prepare(self, x: ti.template()):
+        """T⁺ of every arm at positions x, once per arm (a thread segment is an arm of up to
+        four crossings)."""
+        if ti.static(self.follows_tension):
+            for u in range(self.arm_count):
+                e = self.arm_ends[u]
+                strain = (x[e[1]] - x[e[0]]).norm() / self.arm_length[u] - 1.0
+                cw = self.arm_warp[u]
+                t, _ = blended_tension(strain, self.laws[0], self.laws[1], cw, 1.0 - cw)
+                self.arm_tension[u] = ti.max(t, 0.0)
+
+    @ti.func
+    def tension_scale(self, k):
+        """s = min(max((T_a⁺ + T_b⁺)/T_G, r), 1) of crossing k at the positions of the last
+        :meth:`prepare` [-]."""
+        arms = self.arm_of[k]
+        total = self.arm_tension[arms[0]] + self.arm_tension[arms[1]]
         return ti.min(ti.max(total / self.reference_tension, self.slack_ratio), 1.0)
 
     @ti.func
@@ -120,7 +151,7 @@ class ShearForce(InteractionSet):
         phi, dphi, _ddphi, grad, _hess = crossing_angle(x[o], x[a], x[b])
         stiff = self.stiffness[k]
         if ti.static(self.follows_tension):
-            stiff *= self.tension_scale(k, x)
+            stiff *= self.tension_scale(k)
         gphi = dphi * grad
         rate = self.velocity_along(k, gphi, v, 0)
         cd = self.damping_time * stiff

@@ -28,6 +28,7 @@ REL_TOL = 1e-12
 def _local_terms(force: ti.template(), x: ti.template(), v: ti.template(), F: ti.template(),
                  jx: ti.template(), jv: ti.template()):
     """Every interaction's (F, ∂F/∂x, ∂F/∂v) (solver form, psd=True) into matrix fields."""
+    force.prepare(x)
     for k in range(force.count):
         F[k], jx[k], jv[k] = force.evaluate(k, x, v, True)
 
