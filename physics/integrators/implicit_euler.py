@@ -35,6 +35,16 @@ from physics.linalg.coarse import CoarseSpace
 from physics.linalg.lines import LinePreconditioner
 from physics.linalg.pcg import PCGSolver
 
+#: A retry (half the rejected substep's size or less) that still grows by at least this
+#: share of what the rejected attempt grew shows a growth that does not come from the
+#: substep's size (if it did, half the size would halve it), which finer substeps would not
+#: bring under the limit either: it is accepted, and so are the step's other substeps, up
+#: to SIZE_INDEPENDENT_CAP times the limit, at the size the rejected one had. (At N = 128
+#: the drop scene's corner folds grew threads by 0.128, 0.134 and 0.137 at 1, ½ and ¼ of a
+#: frame, L = 0.1: three rejected solves for one substep and finer ones after it.)
+SIZE_INDEPENDENT_GROWTH = 0.75
+SIZE_INDEPENDENT_CAP = 2.0
+
 
 def _merged(reports: list[StepReport], dt: float) -> StepReport:
     """One report for consecutive steps that together took dt."""
@@ -136,7 +146,9 @@ class ImplicitEuler(Integrator):
         # (a substep that grew by more than that was, doubled, rejected: on the drop scene
         # at N = 128 four of its seven rejections came after substeps that grew by 0.10 to
         # 0.15 with L = 0.10, at the finest level, which is never rejected). Every failed
-        # attempt costs a solve, and so does a substep smaller than it need be.
+        # attempt costs a solve, and so does a substep smaller than it need be. A growth that
+        # does not shrink with the substep is accepted after one retry (see
+        # SIZE_INDEPENDENT_GROWTH).
         top = self.max_halvings
         unit = dt / 2 ** top
         left = 2 ** top
@@ -144,6 +156,11 @@ class ImplicitEuler(Integrator):
             self.phase_times.start()
             self._timing_started = True
         reports = []
+        lim = self.max_strain_change
+        cap = SIZE_INDEPENDENT_CAP * lim
+        rejected_growth = 0.0  # of the attempt this one retries (0: not a retry)
+        rejected_level = 0
+        size_independent = False  # this step's growth was shown not to come from the size
         try:
             while left > 0:
                 level = self._level
@@ -151,22 +168,37 @@ class ImplicitEuler(Integrator):
                 check = level < top
                 if check:
                     self._keep(state)
-                rep = self._step(state, control, units * unit, check=check)
-                g = self._growth / self.max_strain_change
+                accept = None  # growth ≤ L
+                if size_independent:
+                    def accept(gr):
+                        return gr <= cap
+                elif rejected_growth > 0.0:
+                    def accept(gr, least=SIZE_INDEPENDENT_GROWTH * rejected_growth):
+                        return gr <= lim or least <= gr <= cap
+                rep = self._step(state, control, units * unit, check=check, accept=accept)
+                g = self._growth / lim
                 if rep is None:
                     self.halvings += 1
+                    rejected_growth = self._growth
+                    rejected_level = top - (units.bit_length() - 1)
                     self._undo(state)
                     need = math.ceil(math.log2(g)) if math.isfinite(g) else top
-                    size_level = top - (units.bit_length() - 1)  # units: a power of two
-                    self._level = min(size_level + max(need, 1), top)
+                    # units: a power of two, the substep's size level
+                    self._level = min(rejected_level + max(need, 1), top)
                     self._clean = 0
                     continue
                 reports.append(rep)
                 left -= units
-                self._clean = self._clean + 1 if g <= 0.5 else 0
-                if level > 0 and self._clean >= 2:
-                    self._level = level - 1
+                if rejected_growth > 0.0 and g > 1.0:  # a retry accepted over the limit
+                    size_independent = True
+                    self._level = rejected_level
                     self._clean = 0
+                else:
+                    self._clean = self._clean + 1 if g <= 0.5 else 0
+                    if level > 0 and self._clean >= 2:
+                        self._level = level - 1
+                        self._clean = 0
+                rejected_growth = 0.0
         finally:
             self._timing_started = False
         self._lap("other")
@@ -207,10 +239,12 @@ class ImplicitEuler(Integrator):
             normal[i] = self._normal0[i]
             x[i] = x_prev[i]
 
-    def _step(self, state, control, dt: float, *, check: bool) -> StepReport | None:
-        """One linearised step; None (nothing responded yet) when ``check`` finds a thread's
-        strain changed by more than ``max_strain_change`` (the change, measured on every
-        step while ``max_strain_change`` is set, is left in ``self._growth`` [-])."""
+    def _step(self, state, control, dt: float, *, check: bool,
+              accept=None) -> StepReport | None:
+        """One linearised step; None (nothing responded yet) when ``check`` finds that the
+        largest change of a thread's strain is not acceptable: ``accept(change)`` false, by
+        default a change over ``max_strain_change`` (the change, measured on every step
+        while ``max_strain_change`` is set, is left in ``self._growth`` [-])."""
         self._before(state, dt)
         self.assemble(state, control, dt)
         if not self.warm_start:
@@ -223,7 +257,9 @@ class ImplicitEuler(Integrator):
         self._integrate(state.x, state.v, state.dv, dt)
         if self.max_strain_change > 0.0:
             self._growth = self.model.stretch.max_strain_change(state.x, state.x_prev)
-            if check and not self._growth <= self.max_strain_change:  # NaN fails too
+            ok = self._growth <= self.max_strain_change if accept is None \
+                else accept(self._growth)
+            if check and not ok:  # NaN fails too
                 self._lap("other")
                 return None
         self._after(state, dt)

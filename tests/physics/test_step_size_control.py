@@ -73,7 +73,8 @@ LIMIT = 0.1  # max_strain_change of the scripted runs [-]
 def _scripted(growth_per_step, steps: int = 6):
     """Run the control over ``steps`` steps of DT with the solver replaced by a script: a
     substep of size h starting at time t grows the strain by growth_per_step(t)·h/DT (the
-    growth proportional to the substep, as at an impact). Returns the attempts, as
+    growth proportional to the substep, as at an impact; by growth_per_step(t, h) where it
+    takes two arguments). Returns the attempts, as
     (start time in units of DT/8, size in those units, rejected), and the halvings."""
     integ = make_integrator("implicit", panel(2, 0.1, (0, 0, 0), (1, 0, 0),
                                               (0, 0, 1)).finalize(),
@@ -81,9 +82,10 @@ def _scripted(growth_per_step, steps: int = 6):
     clock = [0.0]
     attempts = []
 
-    def step(state, control, dt, *, check):
-        integ._growth = growth_per_step(clock[0]) * dt / DT
-        rejected = check and integ._growth > LIMIT
+    def step(state, control, dt, *, check, accept):
+        integ._growth = growth_per_step(clock[0], dt)
+        rejected = check and not (integ._growth <= LIMIT if accept is None
+                                  else accept(integ._growth))
         attempts.append((round(clock[0] / DT * 8), round(dt / DT * 8), rejected))
         if rejected:
             return None
@@ -91,6 +93,12 @@ def _scripted(growth_per_step, steps: int = 6):
         return StepReport(dt=dt)
 
     integ._step = step
+    if growth_per_step.__code__.co_argcount == 1:
+        rate = growth_per_step
+
+        def growth_per_step(t, h):
+            return rate(t) * h / DT
+
     integ._keep = integ._undo = lambda state: None
     for _ in range(steps):
         integ.step(None, None, DT)
@@ -125,6 +133,17 @@ def test_a_rejected_substep_cut_short_by_the_step_end_is_retried_smaller():
 
     attempts, _ = _scripted(growth, steps=2)
     assert [a for a in attempts if a[0] == 12] == [(12, 4, True), (12, 2, False)], attempts
+
+
+def test_growth_that_does_not_shrink_with_the_substep_is_accepted_after_one_retry():
+    # From the second step on, every substep grows by 1.3 L whatever its size (as where
+    # the self-repulsion clears an overlap): the half that retries a rejected full step
+    # grows as much, so halving does not help; it is accepted, not halved again down to
+    # the finest level (three rejections for one substep before this rule).
+    attempts, halvings = _scripted(lambda t, h: 0.2 * LIMIT * h / DT if t < DT - 1e-12
+                                   else 1.3 * LIMIT, steps=2)
+    assert halvings == 1
+    assert attempts[1:3] == [(8, 8, True), (8, 4, False)], attempts
 
 
 def test_bad_limit():
