@@ -8,11 +8,11 @@ velocities [m/s]); filtered, P_i = S_i [I | −[(x_i − x̄_I)/ρ_I]×]. The co
     A_c = Pᵀ (S A S) P
 
 is rebuilt every solve (A changes every step): a Taichi gather over the fine blocks of each
-coarse 6×6 block (a, b), a ≤ b (A_c is symmetric: the lower blocks are their transposes;
-no atomics); numpy scatters it into a matrix, decouples the unknowns the
-filter removed, adds 1e-10 of the largest diagonal entry and factors it. On a CPU backend
-("factored") the patches are numbered so that A_c is banded, the matrix is LAPACK's band
-storage (filled by one bincount) and the banded Cholesky pbtrf factors it (about m·kd²
+coarse 6×6 block (a, b), a ≤ b (A_c is symmetric: the lower blocks are their transposes; no
+atomics); numpy scatters it into a matrix, decouples the unknowns the filter removed, adds
+1e-10 of the largest diagonal entry and factors it. On a CPU backend ("factored") the
+patches are numbered so that A_c is banded, the matrix is LAPACK's band storage (a kernel
+writes it into a numpy array) and the banded Cholesky pbtrf factors it (about m·kd²
 multiply-adds for half-bandwidth kd); elsewhere it is dense and inverted (potrf + potri on
 one thread: 3.2 ms for 384 coarse unknowns on this 2-core machine, and 1.7 ms of numpy to
 make the inverse symmetric). Should that fail, the solve runs without the coarse correction
@@ -205,7 +205,9 @@ class CoarseSpace:
         # band[j, k] = L[j + k, j] (m × (kd + 1)); active: 0 while there is no correction.
         if self.factored:
             self.band = ti.field(float, (self.m, self.kd + 1))
-            self._band_plan()
+            self.block_row = ti.field(ti.i32, max(self.block_count, 1))
+            self.block_col = ti.field(ti.i32, max(self.block_count, 1))
+            self._ab = np.zeros((self.kd + 1, self.m))  # LAPACK's band storage of A_c
         else:
             self.dense = ti.field(float, (self.m, self.m))
         self.active = ti.field(ti.i32, ())
@@ -215,6 +217,9 @@ class CoarseSpace:
         self.member_ptr.from_numpy(member_ptr.astype(np.int32))
         if len(members):
             self.members.from_numpy(members.astype(np.int32))
+        if self.factored and self.block_count:
+            self.block_row.from_numpy(self.block_rows.astype(np.int32))
+            self.block_col.from_numpy(self.block_cols.astype(np.int32))
         self.fine_ptr.from_numpy(np.append(start, len(fine)).astype(np.int32))
         if len(fine):
             self.fine_slot.from_numpy(storage_entries(row_ptr, col)[fine].astype(np.int32))
@@ -291,31 +296,50 @@ class CoarseSpace:
         invert) it."""
         self._centres(x)
         self._assemble(A, x, kind, normal)
-        blocks = self.blocks.to_numpy()
-        if not np.isfinite(blocks).all():
-            self._deactivate()  # no system: no correction
-            return
         if self.factored:
-            self._factor_band(blocks)
+            self._ab.fill(0.0)
+            self._to_band(self._ab)
+            if not np.isfinite(self._ab).all():
+                self._deactivate()  # no system: no correction
+                return
+            self._factor_band(self._ab)
         else:
+            blocks = self.blocks.to_numpy()
+            if not np.isfinite(blocks).all():
+                self._deactivate()  # no system: no correction
+                return
             self._invert_dense(blocks)
 
-    def _band_plan(self) -> None:
-        """Where every entry of the coarse blocks (a, b), a ≤ b, goes in LAPACK's lower band
-        storage ab[i − j, j] = A_c[i, j] (i ≥ j; A_c[j, i] of an upper block; within a
-        diagonal block the mean of the two): its flat position and weight."""
-        p, q = np.meshgrid(np.arange(DOF), np.arange(DOF), indexing="ij")
-        i = DOF * self.block_rows[:, None, None] + p[None]
-        j = DOF * self.block_cols[:, None, None] + q[None]
-        lo, hi = np.minimum(i, j), np.maximum(i, j)
-        same = (self.block_rows == self.block_cols)[:, None, None]
-        self._band_target = ((hi - lo) * self.m + lo).ravel()
-        self._band_weight = np.where(same & (i != j), 0.5, 1.0).ravel()
-        self._band_size = (self.kd + 1) * self.m
+    @ti.kernel
+    def _to_band(self, ab: ti.types.ndarray()):
+        """A_c into LAPACK's lower band storage ab[i − j, j] = A_c[i, j] (i ≥ j; zero
+        before): an upper block (a, b), a < b, gives the entries below the diagonal as its
+        transpose, a diagonal block the mean of its two triangles (a Taichi kernel writing
+        the numpy array: no field copied out and scattered in numpy)."""
+        for b in range(self.block_count):
+            blk = self.blocks[b]
+            ra = self.block_row[b]
+            rb = self.block_col[b]
+            for p in ti.static(range(DOF)):
+                for q in ti.static(range(DOF)):
+                    if ra == rb:
+                        if ti.static(p > q):
+                            ab[p - q, DOF * ra + q] = 0.5 * (blk[p, q] + blk[q, p])
+                        elif ti.static(p == q):
+                            ab[0, DOF * ra + p] = blk[p, p]
+                    else:
+                        i = DOF * ra + p
+                        ab[DOF * rb + q - i, i] = blk[p, q]
 
-    def _factor_band(self, blocks: np.ndarray) -> None:
-        ab = np.bincount(self._band_target, weights=self._band_weight * blocks.ravel(),
-                         minlength=self._band_size).reshape(self.kd + 1, self.m)
+    @ti.kernel
+    def _load_band(self, out_t: ti.types.ndarray()):
+        """band = out_t, the transpose of the factor in LAPACK's band storage."""
+        for j in range(self.m):
+            for k in range(self.kd + 1):
+                self.band[j, k] = out_t[j, k]
+
+    def _factor_band(self, ab: np.ndarray) -> None:
+        """Decouple the filtered unknowns, regularise and factor the band ab in place."""
         diag = ab[0].copy()
         top = float(diag.max())
         if not top > 0.0:
@@ -341,7 +365,8 @@ class CoarseSpace:
         if out is None:
             self._deactivate()  # not positive definite: this solve runs on "lines" alone
             return
-        self.band.from_numpy(np.ascontiguousarray(out.T))
+        out_t = out.T  # C-ordered where LAPACK's result is Fortran-ordered (no copy)
+        self._load_band(out_t if out_t.flags.c_contiguous else np.ascontiguousarray(out_t))
         self.active[None] = 1
 
     def _invert_dense(self, blocks: np.ndarray) -> None:
