@@ -272,7 +272,7 @@ class Collider:
                           self.model.system, state.dv, dt, self.use_filter)
         self._after_response(state, dt)
         self.x_after.copy_from(state.x)
-        s = self.stats.to_numpy()
+        s = self._read_stats()  # one launch (a to_numpy costs about four of it here)
         self.steps += 1
         self.last_stats = CollisionStats(
             contacts=int(s[STAT_CONTACTS]), crossings=int(s[STAT_CROSSINGS]),
@@ -285,6 +285,10 @@ class Collider:
         """Extra work after the response (the body's exact inside test)."""
 
     # -- kernels ------------------------------------------------------------------------------
+    @ti.kernel
+    def _read_stats(self) -> ti.types.vector(STAT_COUNT, ti.f64):
+        return ti.Vector([self.stats[k] for k in ti.static(range(STAT_COUNT))])
+
     @ti.kernel
     def _mark_constraints(self, x: ti.template(), kind: ti.template(), normal: ti.template(),
                           v: ti.template(), use_filter: ti.template(), predict: ti.template(),

@@ -684,7 +684,7 @@ class SelfContact:
             out_x = xi
             out_v = v[i]
             moved = 0
-            retest = self.p_moved[i]
+            retest = 1 if first_pass else self.p_moved[i]
             if self.model.inv_mass[i] > 0.0 and self.stuck[i] < GUARD_RELEASE_STEPS:
                 pi = x_prev[i]
                 plo = ti.min(xi - w, pi)
@@ -747,7 +747,6 @@ class SelfContact:
         """Crossing guard: up to GUARD_PASSES passes over the particles."""
         t0 = time.perf_counter()
         crossings = 0
-        self.p_moved.fill(1)  # the first pass tests everything
         for k in range(GUARD_PASSES):
             self._build_triangles(state.x, state.x_prev)
             found = self._guard(state.x, state.x_prev, state.v, int(k == 0))

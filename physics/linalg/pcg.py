@@ -353,8 +353,8 @@ class PCGSolver:
         if not done and self.single_launch and not extra:
             self._iterate_all(A, x, kind, normal, pos, bool(fused), term,
                               float(self.max_iterations))
-            flags = self.scalars.to_numpy()
-            rr, it = flags[RR], int(flags[ITERS])
+            # two element reads (a to_numpy of the scalars costs ~20 of them here)
+            rr, it = self.scalars[RR], int(self.scalars[ITERS])
             done = True
         while not done and it < self.max_iterations:
             # Long solves are checked less often (a launch past convergence costs ~2 launches).
