@@ -147,9 +147,9 @@ class InteractionSet:
     @ti.func
     def _write_low_rank(self, x: ti.template(), v: ti.template(), a_v: float, a_x: float,
                         b_f: float, b_x: float):
-        """Phase 1 of a low-rank set: the g_ρ and block weights of every interaction,
-        −(a_x w_x + a_v w_v) (and −a_v w_v apart under a damping pattern), and its forces
-        b_f F_p + b_x (∂F_p/∂x) v = b_f F_p − b_x w_x Σ_ρ g_ρ,p (g_ρ·v)."""
+        """Phase 1 of a low-rank set: the g_ρ of every interaction and its block weight
+        −(a_x w_x + a_v w_v) (under a damping pattern −a_x w_x, and −a_v w_v apart), and its
+        forces b_f F_p + b_x (∂F_p/∂x) v = b_f F_p − b_x w_x Σ_ρ g_ρ,p (g_ρ·v)."""
         q = ti.static(self.arity)
         R = ti.static(self.rank)
         for k in range(self.count):
