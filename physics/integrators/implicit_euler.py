@@ -156,9 +156,7 @@ class ImplicitEuler(Integrator):
             self.phase_times.start()
             self._timing_started = True
         reports = []
-        lim = self.max_strain_change
-        cap = SIZE_INDEPENDENT_CAP * lim
-        rejected_growth = 0.0  # of the attempt this one retries (0: not a retry)
+        retry_from = math.inf  # a retry growing by at least this much is accepted
         rejected_level = 0
         size_independent = False  # this step's growth was shown not to come from the size
         try:
@@ -168,28 +166,21 @@ class ImplicitEuler(Integrator):
                 check = level < top
                 if check:
                     self._keep(state)
-                accept = None  # growth ≤ L
-                if size_independent:
-                    def accept(gr):
-                        return gr <= cap
-                elif rejected_growth > 0.0:
-                    def accept(gr, least=SIZE_INDEPENDENT_GROWTH * rejected_growth):
-                        return gr <= lim or least <= gr <= cap
-                rep = self._step(state, control, units * unit, check=check, accept=accept)
-                g = self._growth / lim
+                rep = self._step(state, control, units * unit, check=check,
+                                 accept_from=0.0 if size_independent else retry_from)
+                g = self._growth / self.max_strain_change
                 if rep is None:
                     self.halvings += 1
-                    rejected_growth = self._growth
-                    rejected_level = top - (units.bit_length() - 1)
+                    retry_from = SIZE_INDEPENDENT_GROWTH * self._growth
+                    rejected_level = top - (units.bit_length() - 1)  # units: a power of 2
                     self._undo(state)
                     need = math.ceil(math.log2(g)) if math.isfinite(g) else top
-                    # units: a power of two, the substep's size level
                     self._level = min(rejected_level + max(need, 1), top)
                     self._clean = 0
                     continue
                 reports.append(rep)
                 left -= units
-                if rejected_growth > 0.0 and g > 1.0:  # a retry accepted over the limit
+                if retry_from < math.inf and g > 1.0:  # a retry accepted over the limit
                     size_independent = True
                     self._level = rejected_level
                     self._clean = 0
@@ -198,7 +189,7 @@ class ImplicitEuler(Integrator):
                     if level > 0 and self._clean >= 2:
                         self._level = level - 1
                         self._clean = 0
-                rejected_growth = 0.0
+                retry_from = math.inf
         finally:
             self._timing_started = False
         self._lap("other")
@@ -239,12 +230,18 @@ class ImplicitEuler(Integrator):
             normal[i] = self._normal0[i]
             x[i] = x_prev[i]
 
+    def _acceptable(self, growth: float, accept_from: float = math.inf) -> bool:
+        """Whether a substep whose largest thread strain grew by ``growth`` [-] is kept: at
+        most ``max_strain_change``, or from ``accept_from`` up to SIZE_INDEPENDENT_CAP times
+        it (a growth the substep's size does not make). NaN is not."""
+        return growth <= self.max_strain_change or (
+            accept_from <= growth <= SIZE_INDEPENDENT_CAP * self.max_strain_change)
+
     def _step(self, state, control, dt: float, *, check: bool,
-              accept=None) -> StepReport | None:
-        """One linearised step; None (nothing responded yet) when ``check`` finds that the
-        largest change of a thread's strain is not acceptable: ``accept(change)`` false, by
-        default a change over ``max_strain_change`` (the change, measured on every step
-        while ``max_strain_change`` is set, is left in ``self._growth`` [-])."""
+              accept_from: float = math.inf) -> StepReport | None:
+        """One linearised step; None (nothing responded yet) when ``check`` finds the largest
+        change of a thread's strain not :meth:`_acceptable` (the change, measured on every
+        step while ``max_strain_change`` is set, is left in ``self._growth`` [-])."""
         self._before(state, dt)
         self.assemble(state, control, dt)
         if not self.warm_start:
@@ -257,9 +254,7 @@ class ImplicitEuler(Integrator):
         self._integrate(state.x, state.v, state.dv, dt)
         if self.max_strain_change > 0.0:
             self._growth = self.model.stretch.max_strain_change(state.x, state.x_prev)
-            ok = self._growth <= self.max_strain_change if accept is None \
-                else accept(self._growth)
-            if check and not ok:  # NaN fails too
+            if check and not self._acceptable(self._growth, accept_from):
                 self._lap("other")
                 return None
         self._after(state, dt)

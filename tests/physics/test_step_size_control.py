@@ -82,10 +82,9 @@ def _scripted(growth_per_step, steps: int = 6):
     clock = [0.0]
     attempts = []
 
-    def step(state, control, dt, *, check, accept):
+    def step(state, control, dt, *, check, accept_from):
         integ._growth = growth_per_step(clock[0], dt)
-        rejected = check and not (integ._growth <= LIMIT if accept is None
-                                  else accept(integ._growth))
+        rejected = check and not integ._acceptable(integ._growth, accept_from)
         attempts.append((round(clock[0] / DT * 8), round(dt / DT * 8), rejected))
         if rejected:
             return None
