@@ -10,14 +10,25 @@ the preconditioner is
 
     M⁻¹ = S (Σ_lines R_lᵀ Ã_l⁻¹ R_l) S,   Ã = S A S + (I − S),
 
-with S the Baraff–Witkin constraint filter and Ã_l the block-tridiagonal part of Ã on line l
-(3×3 blocks: each particle and its neighbours along the thread; the bending blocks two apart
-are left out). Each Ã_l is factored once per solve by a block LDLᵀ (Thomas) sweep, serial
-along the line and parallel over lines; applying M⁻¹ is one forward and one backward sweep per
-line and a gather of each particle's two line values (one row line, one column line), no
-atomics. Where a pivot block is not positive definite the line is cut there (the coupling is
-dropped), so M⁻¹ stays symmetric positive definite on the filtered space. Particles outside
-any grid are one-particle lines (block-Jacobi). Units: those of A⁻¹ (A's blocks in kg).
+with S the Baraff–Witkin constraint filter and Ã_l the block-pentadiagonal part of Ã on line
+l (3×3 blocks: each particle, its neighbours along the thread and the particles two along,
+which the thread's bending triples couple to it): on a grid cloth away from contact, the
+whole restriction of Ã to the line. Each Ã_l is factored once per solve by a block LDLᵀ
+with two sub-diagonals, serial along the line and parallel over lines; applying M⁻¹ is one
+forward and one backward sweep per line and a gather of each particle's two line values (one
+row line, one column line), no atomics. Where a pivot block is not positive definite the line
+is cut there (the couplings across are dropped), so M⁻¹ stays symmetric positive definite on
+the filtered space. Particles outside any grid are one-particle lines (block-Jacobi). Units:
+those of A⁻¹ (A's blocks in kg).
+
+Why the blocks two apart: with h = 1/30 s the bending of a thread outweighs the particle's
+mass in the out-of-plane blocks 70-fold at 1 m / 64 particles and 1,100-fold at 1 m / 128
+(cotton; the bending stiffness per particle goes as 1/spacing², the mass as spacing²). The
+thread's bending stencil along the line is then a discrete fourth derivative, (1, −4, 6, −4, 1)
+times k/l̄²; its tridiagonal part (−4, 6, −4) is no approximation of it (its smooth modes go
+negative), and the line solves without the outer blocks took 35 CG iterations in the drop
+scene's second free-fall step at N = 128 where these take 14 (a scipy replay of the same
+system, whose tridiagonal variant reproduced the solver's 35), 79 against 27 at the impact.
 """
 
 import numpy as np
@@ -55,9 +66,28 @@ def thread_lines(particle_count: int, grids) -> tuple[np.ndarray, np.ndarray]:
     return line_ptr, order
 
 
+def _line_blocks(order: np.ndarray, line_ptr: np.ndarray, row_ptr: np.ndarray,
+                 col: np.ndarray, back: int) -> np.ndarray:
+    """For every line position k, the storage entry code (physics.linalg.bsr: 2·slot +
+    transposed) of block A[order[k], order[k − back]]; −1 where the pattern has no such block
+    or k − back lies before the line's start."""
+    n = len(row_ptr) - 1
+    row_ptr = np.asarray(row_ptr, dtype=np.int64)
+    col = np.asarray(col, dtype=np.int64)
+    key = np.repeat(np.arange(n), np.diff(row_ptr)) * n + col  # sorted (CSR, sorted cols)
+    order = order.astype(np.int64)
+    prev = np.concatenate([np.zeros(back, np.int64), order[:-back]])[:len(order)]
+    want = order * n + prev
+    pos = np.clip(np.searchsorted(key, want), 0, len(key) - 1)
+    code = np.where(key[pos] == want, storage_entries(row_ptr, col)[pos], -1)
+    first = np.repeat(line_ptr[:-1].astype(np.int64), np.diff(line_ptr))  # each k's line start
+    code[np.arange(len(order)) - back < first] = -1
+    return code
+
+
 @ti.data_oriented
 class LinePreconditioner:
-    """Block-tridiagonal solves along thread lines (see the module docstring).
+    """Block-pentadiagonal solves along thread lines (see the module docstring).
 
     Parameters
     ----------
@@ -70,16 +100,11 @@ class LinePreconditioner:
         line_ptr, order = thread_lines(particle_count, grids)
         n = particle_count
         m = len(order)
-        # Block A[order[k], order[k − 1]] as its storage entry code (physics.linalg.bsr:
-        # 2·slot + transposed), −1 at each line's start or if absent.
-        row_ptr = np.asarray(row_ptr, dtype=np.int64)
-        col = np.asarray(col, dtype=np.int64)
-        key = np.repeat(np.arange(n), np.diff(row_ptr)) * n + col  # sorted (CSR, sorted cols)
-        prev = np.concatenate([[0], order[:-1]]).astype(np.int64)
-        want = order.astype(np.int64) * n + prev
-        pos = np.clip(np.searchsorted(key, want), 0, len(key) - 1)
-        lower = np.where(key[pos] == want, storage_entries(row_ptr, col)[pos], -1)
-        lower[line_ptr[:-1]] = -1
+        # Blocks A[order[k], order[k − 1]] and A[order[k], order[k − 2]] as their storage
+        # entry codes (physics.linalg.bsr: 2·slot + transposed), −1 where absent or before
+        # the line's start.
+        lower = _line_blocks(order, line_ptr, row_ptr, col, 1)
+        lower2 = _line_blocks(order, line_ptr, row_ptr, col, 2)
         # Each particle's place in its row line (first half) and column line (second half).
         where = np.zeros((2, n), dtype=np.int32)
         half = m // 2
@@ -90,63 +115,98 @@ class LinePreconditioner:
         self.line_ptr = ti.field(ti.i32, self.line_count + 1)
         self.order = ti.field(ti.i32, m)
         self.lower = ti.field(ti.i32, m)
+        self.lower2 = ti.field(ti.i32, m)
         self.place = ti.Vector.field(2, ti.i32, n)
         self.inv_pivot = ti.Matrix.field(3, 3, float, m)  # D_k⁻¹ of the block LDLᵀ
-        self.factor_l = ti.Matrix.field(3, 3, float, m)  # L_k = E_k D_{k−1}⁻¹
+        self.factor_l = ti.Matrix.field(3, 3, float, m)  # L_{k,k−1} (unit lower L)
+        self.factor_l2 = ti.Matrix.field(3, 3, float, m)  # L_{k,k−2}
         self.y = ti.Vector.field(3, float, m)  # per line position: the line solve's values
         self.line_ptr.from_numpy(line_ptr)
         self.order.from_numpy(order)
         self.lower.from_numpy(lower.astype(np.int32))
+        self.lower2.from_numpy(lower2.astype(np.int32))
         self.place.from_numpy(where.T.copy())
 
     @ti.kernel
     def factor(self, A: ti.template(), kind: ti.template(), normal: ti.template()):
-        """Block LDLᵀ of every line's block-tridiagonal Ã_l (once per solve)."""
+        """Block LDLᵀ of every line's block-pentadiagonal Ã_l (once per solve).
+
+        With E_k = Ã[k, k−1], F_k = Ã[k, k−2] (line positions) and L unit lower triangular:
+        L_{k,k−2} = F_k D_{k−2}⁻¹, G_k = E_k − F_k L_{k−1,k−2}ᵀ, L_{k,k−1} = G_k D_{k−1}⁻¹,
+        D_k = Ã[k, k] − L_{k,k−1} G_kᵀ − L_{k,k−2} F_kᵀ. A cut at k (D_k not positive
+        definite) restarts the line there: D_k = Ã[k, k], and nothing couples across it.
+        """
         for l in range(self.line_count):
-            inv_prev = ti.Matrix.zero(float, 3, 3)
-            s_prev = ti.Matrix.zero(float, 3, 3)
+            inv_1 = ti.Matrix.zero(float, 3, 3)  # D⁻¹ one and two positions back
+            inv_2 = ti.Matrix.zero(float, 3, 3)
+            l_prev = ti.Matrix.zero(float, 3, 3)  # L_{k−1,k−2}
+            s_1 = ti.Matrix.zero(float, 3, 3)  # the filter one and two positions back
+            s_2 = ti.Matrix.zero(float, 3, 3)
+            start = self.line_ptr[l]  # where the current (uncut) piece of the line begins
             for k in range(self.line_ptr[l], self.line_ptr[l + 1]):
                 i = self.order[k]
                 s = filter_matrix(kind[i], normal[i])
                 d = s @ A.blocks[A.diag_slot[i]] @ s + ti.Matrix.identity(float, 3) - s
-                lk = ti.Matrix.zero(float, 3, 3)
+                l1 = ti.Matrix.zero(float, 3, 3)
+                l2 = ti.Matrix.zero(float, 3, 3)
                 code = self.lower[k]
-                if code >= 0:
-                    e = s @ A.block(code) @ s_prev
-                    lk = e @ inv_prev
-                    d_cut = d
-                    d = d - lk @ e.transpose()
-                    if not (d[0, 0] > 0 and d.determinant() > 0
-                            and (d[0, 0] * d[1, 1] - d[0, 1] * d[1, 0]) > 0):
-                        d = d_cut  # not positive definite: cut the line here
-                        lk = ti.Matrix.zero(float, 3, 3)
+                if code >= 0 and k - 1 >= start:
+                    g = s @ A.block(code) @ s_1
+                    code2 = self.lower2[k]
+                    f = ti.Matrix.zero(float, 3, 3)
+                    if code2 >= 0 and k - 2 >= start:
+                        f = s @ A.block(code2) @ s_2
+                        l2 = f @ inv_2
+                        g -= f @ l_prev.transpose()
+                    l1 = g @ inv_1
+                    dk = d - l1 @ g.transpose() - l2 @ f.transpose()
+                    if dk[0, 0] > 0 and dk.determinant() > 0 and (
+                            dk[0, 0] * dk[1, 1] - dk[0, 1] * dk[1, 0]) > 0:
+                        d = dk
+                    else:  # not positive definite: cut the line here
+                        l1 = ti.Matrix.zero(float, 3, 3)
+                        l2 = ti.Matrix.zero(float, 3, 3)
+                        start = k
                 inv = ti.Matrix.identity(float, 3)
                 if d.determinant() > 0:
                     inv = d.inverse()
                 self.inv_pivot[k] = inv
-                self.factor_l[k] = lk
-                inv_prev = inv
-                s_prev = s
+                self.factor_l[k] = l1
+                self.factor_l2[k] = l2
+                inv_2 = inv_1
+                inv_1 = inv
+                l_prev = l1
+                s_2 = s_1
+                s_1 = s
 
     @ti.func
     def sweep(self, r: ti.template(), kind: ti.template(), normal: ti.template(), count):
         """y = Ã_l⁻¹ S r on the first ``count`` lines (all or none; a top-level loop)."""
         for l in range(count):
             a, b = self.line_ptr[l], self.line_ptr[l + 1]
-            z_prev = ti.Vector.zero(float, 3)
-            for k in range(a, b):  # forward: z_k = S r_k − L_k z_{k−1}; store D_k⁻¹ z_k
+            z_1 = ti.Vector.zero(float, 3)
+            z_2 = ti.Vector.zero(float, 3)
+            # forward: z_k = S r_k − L_{k,k−1} z_{k−1} − L_{k,k−2} z_{k−2}
+            for k in range(a, b):
                 i = self.order[k]
-                z = apply_filter(kind[i], normal[i], r[i]) - self.factor_l[k] @ z_prev
-                self.y[k] = self.inv_pivot[k] @ z
-                z_prev = z
-            y_next = ti.Vector.zero(float, 3)
-            for t in range(b - a):  # backward: y_k = D_k⁻¹ z_k − L_{k+1}ᵀ y_{k+1}
+                z = (apply_filter(kind[i], normal[i], r[i]) - self.factor_l[k] @ z_1
+                     - self.factor_l2[k] @ z_2)
+                self.y[k] = self.inv_pivot[k] @ z  # D_k⁻¹ z_k
+                z_2 = z_1
+                z_1 = z
+            y_1 = ti.Vector.zero(float, 3)
+            y_2 = ti.Vector.zero(float, 3)
+            # backward: y_k = D_k⁻¹ z_k − L_{k+1,k}ᵀ y_{k+1} − L_{k+2,k}ᵀ y_{k+2}
+            for t in range(b - a):
                 k = b - 1 - t
                 yk = self.y[k]
                 if k + 1 < b:
-                    yk -= self.factor_l[k + 1].transpose() @ y_next
+                    yk -= self.factor_l[k + 1].transpose() @ y_1
+                if k + 2 < b:
+                    yk -= self.factor_l2[k + 2].transpose() @ y_2
                 self.y[k] = yk
-                y_next = yk
+                y_2 = y_1
+                y_1 = yk
 
     @ti.func
     def gathered(self, i, kind, normal):
