@@ -202,9 +202,16 @@ class CoarseSpace:
         self.radius = ti.field(float, nagg)
         self.d = ti.Vector.field(3, float, n)  # each particle's offset in its patch [-]
         # A_c⁻¹ (m × m), or (factored) the columns of its Cholesky factor L within the band,
-        # band[j, k] = L[j + k, j] (m × (kd + 1)); active: 0 while there is no correction.
+        # band[j, k] = L[j + k, j] (m × (kd + 1)), float32 (LAPACK factors in float64; the
+        # substitutions read the factor twice per CG iteration and accumulate in float64:
+        # at N = 128 the band is 1.3 MB in float64, more than a core's L2, and the coarse
+        # level cost 0.40 ms of each 1.73 ms iteration, 0.13 of 1.37 in float32 — the
+        # two-level less the lines-only figure of benchmarks/cg_breakdown.py, each in one
+        # process; 1,454 against 1,464 CG iterations in the drop scene's seed 0. Rounding
+        # the factor changes the preconditioner, which stays symmetric positive definite and
+        # fixed within a solve, as PCG needs); active: 0 while there is no correction.
         if self.factored:
-            self.band = ti.field(float, (self.m, self.kd + 1))
+            self.band = ti.field(ti.f32, (self.m, self.kd + 1))
             self.block_row = ti.field(ti.i32, max(self.block_count, 1))
             self.block_col = ti.field(ti.i32, max(self.block_count, 1))
             self._ab = np.zeros((self.kd + 1, self.m))  # LAPACK's band storage of A_c

@@ -161,7 +161,9 @@ def test_one_launch_solve_is_the_per_iteration_solve(small, name):
 def test_coarse_solve_by_factor_is_the_solve_by_inverse():
     """The coarse level applied by banded Cholesky substitutions (CPU) and by its inverse (GPU
     path) give the same preconditioner, and the coarse level does change it. 24×24 particles
-    in 4×4 patches: 36 patches, A_c banded (reverse Cuthill–McKee) well inside its size."""
+    in 4×4 patches: 36 patches, A_c banded (reverse Cuthill–McKee) well inside its size. The
+    factor is kept in float32 (the inverse in the field type): the two agree to float32's
+    rounding, 1e-6 of the largest entry, where the coarse level changes it by 1e-3 or more."""
     from physics.linalg.coarse import CoarseSpace
 
     model, state = _draped(24, 0.6, seed=4)
@@ -181,7 +183,7 @@ def test_coarse_solve_by_factor_is_the_solve_by_inverse():
     lines = _solver(model, "lines").pcg.apply_preconditioner(
         model.system, r, state.cons_kind, state.cons_normal)
     scale = np.abs(out[False]).max()
-    assert np.abs(out[True] - out[False]).max() <= 1e-9 * scale
+    assert np.abs(out[True] - out[False]).max() <= 1e-6 * scale
     assert np.abs(out[True] - lines).max() > 1e-3 * scale
 
 
@@ -231,4 +233,5 @@ def test_coarse_level_is_the_galerkin_product_of_rigid_patch_motions():
     a_c = 0.5 * (a_c + a_c.T) + 1e-10 * np.diag(a_c).max() * np.eye(coarse.m)
     correction = (p @ np.linalg.solve(a_c, p.T @ r.ravel())).reshape(-1, 3)
     assert np.abs(correction).max() > 1e-3 * np.abs(lines).max()
-    assert np.abs(two - lines - correction).max() <= 1e-8 * np.abs(correction).max()
+    # to float32's rounding: the banded factor is stored in float32 (physics.linalg.coarse)
+    assert np.abs(two - lines - correction).max() <= 1e-6 * np.abs(correction).max()
