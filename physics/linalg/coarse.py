@@ -343,7 +343,7 @@ class CoarseSpace:
         """band = out_t, the transpose of the factor in LAPACK's band storage."""
         for j in range(self.m):
             for k in range(self.kd + 1):
-                self.band[j, k] = out_t[j, k]
+                self.band[j, k] = ti.cast(out_t[j, k], ti.f32)
 
     def _factor_band(self, ab: np.ndarray) -> None:
         """Decouple the filtered unknowns, regularise and factor the band ab in place."""
