@@ -44,6 +44,39 @@ from physics.linalg.pcg import PCGSolver
 #: frame, L = 0.1: three rejected solves for one substep and finer ones after it.)
 SIZE_INDEPENDENT_GROWTH = 0.75
 SIZE_INDEPENDENT_CAP = 2.0
+#: The thread-line preconditioner factors its lines with the bending's blocks two apart
+#: (physics.linalg.lines: pentadiagonal, two more 3×3 products a line position per CG
+#: iteration) when a thread's bending outweighs the particles' mass this much in a step of
+#: h: h²·median(k / (l̄² m)) ≥ TWO_APART_FROM (k the triple's stiffness [N·m], l̄ its rest
+#: length, m its middle particle's mass), h the step's size as ``step`` is given it, one
+#: form for all the substeps the step-size control may cut it into. The drop scene (cotton,
+#: h = 1/30 s) gives 1.6 at N = 64, 8.5 at N = 96, 27 at N = 128; whole runs, seeds 0–2, both
+#: forms taking turns in one process: N = 64 1.29 / 1.17 s pentadiagonal / tridiagonal (CG
+#: iterations about the same), N = 96 3.19 / 3.25, N = 128 7.01 / 7.68 (1,481 / 1,833
+#: iterations: the free fall and the impact). Chosen per substep instead (h halved at the
+#: impact, 27/4 and 27/16 at N = 128) it gave 1,622–1,717 iterations at N = 128 seed 0
+#: against 1,465. The default dress (3 cm spacing, h = 1/60 s) is far below.
+TWO_APART_FROM = 5.0
+
+
+def bending_rate2(model) -> float:
+    """median(k / (l̄² m)) over the model's bending triples [1/s²] (0 without any): the
+    squared rate at which a thread's bending stiffness k [N·m] over rest length l̄ [m]
+    moves its middle particle of mass m [kg]; times h², its weight against the mass in a
+    step's matrix (see TWO_APART_FROM)."""
+    bending = model.bending
+    idx = np.asarray(bending.indices)
+    if not len(idx):
+        return 0.0
+    k = bending.stiffness.to_numpy()[:len(idx)]
+    rest = np.asarray(model.rest, dtype=np.float64)
+    lbar = 0.5 * (np.linalg.norm(rest[idx[:, 1]] - rest[idx[:, 0]], axis=1)
+                  + np.linalg.norm(rest[idx[:, 2]] - rest[idx[:, 1]], axis=1))
+    mass = model.mass_np[idx[:, 1]]
+    ok = (lbar > 0.0) & (mass > 0.0)
+    if not ok.any():
+        return 0.0
+    return float(np.median(k[ok] / (lbar[ok] ** 2 * mass[ok])))
 
 
 def _merged(reports: list[StepReport], dt: float) -> StepReport:
@@ -115,6 +148,7 @@ class ImplicitEuler(Integrator):
         self.pcg = PCGSolver(model.particle_count, tolerance=tolerance,
                              max_iterations=max_iterations, preconditioner=preconditioner,
                              lines=lines, coarse=coarse)
+        self._bending_rate2 = bending_rate2(model)
         self.warm_start = warm_start
 
     def assemble(self, state, control, dt: float) -> None:
@@ -132,6 +166,8 @@ class ImplicitEuler(Integrator):
         self._lap("collision")
 
     def step(self, state, control, dt: float) -> StepReport:
+        if self.pcg.lines is not None:  # one form for the step and all its substeps
+            self.pcg.lines.two_apart = dt * dt * self._bending_rate2 >= TWO_APART_FROM
         if self.max_strain_change <= 0.0:
             return self._step(state, control, dt, check=False)
         # The step is taken in substeps of dt / 2^level, counted in units of the smallest,

@@ -13,22 +13,25 @@ the preconditioner is
 with S the Baraff–Witkin constraint filter and Ã_l the block-pentadiagonal part of Ã on line
 l (3×3 blocks: each particle, its neighbours along the thread and the particles two along,
 which the thread's bending triples couple to it): on a grid cloth away from contact, the
-whole restriction of Ã to the line. Each Ã_l is factored once per solve by a block LDLᵀ
-with two sub-diagonals, serial along the line and parallel over lines; applying M⁻¹ is one
-forward and one backward sweep per line and a gather of each particle's two line values (one
-row line, one column line), no atomics. Where a pivot block is not positive definite the line
-is cut there (the couplings across are dropped), so M⁻¹ stays symmetric positive definite on
-the filtered space. Particles outside any grid are one-particle lines (block-Jacobi). Units:
-those of A⁻¹ (A's blocks in kg).
+whole restriction of Ã to the line; or, where :attr:`LinePreconditioner.two_apart` is
+cleared, its block-tridiagonal part (the bending blocks two apart left out). Each Ã_l is
+factored once per solve by a block LDLᵀ (two sub-diagonals, or one), serial along the line
+and parallel over lines; applying M⁻¹ is one forward and one backward sweep per line and a
+gather of each particle's two line values (one row line, one column line), no atomics. Where
+a pivot block is not positive definite the line is cut there (the couplings across are
+dropped), so M⁻¹ stays symmetric positive definite on the filtered space. Particles outside
+any grid are one-particle lines (block-Jacobi). Units: those of A⁻¹ (A's blocks in kg).
 
 Why the blocks two apart: with h = 1/30 s the bending of a thread outweighs the particle's
 mass in the out-of-plane blocks 70-fold at 1 m / 64 particles and 1,100-fold at 1 m / 128
 (cotton; the bending stiffness per particle goes as 1/spacing², the mass as spacing²). The
 thread's bending stencil along the line is then a discrete fourth derivative, (1, −4, 6, −4, 1)
-times k/l̄²; its tridiagonal part (−4, 6, −4) is no approximation of it (its smooth modes go
-negative), and the line solves without the outer blocks took 35 CG iterations in the drop
-scene's second free-fall step at N = 128 where these take 14 (a scipy replay of the same
+times k/l̄², whose tridiagonal part (−4, 6, −4) is no approximation of it (its smooth modes
+go negative): at N = 128 the line solves without the outer blocks took 35 CG iterations in
+the drop scene's second free-fall step where these take 14 (a scipy replay of the same
 system, whose tridiagonal variant reproduced the solver's 35), 79 against 27 at the impact.
+Where the mass still counts (N = 64) they save no iterations and cost two more 3×3 products
+a line position: the integrator chooses (physics.integrators.implicit_euler.TWO_APART_FROM).
 """
 
 import numpy as np
@@ -133,21 +136,33 @@ class LinePreconditioner:
         self.factor_l = ti.Matrix.field(3, 3, float, m)  # L_{k,k−1} (unit lower L)
         self.factor_l2 = ti.Matrix.field(3, 3, float, m)  # L_{k,k−2}
         self.y = ti.Vector.field(3, float, m)  # per line position: the line solve's values
+        self.use_two_apart = ti.field(ti.i32, ())  # as factored last
+        #: Factor with the blocks two apart (pentadiagonal); the caller may clear it where
+        #: they do not pay (see the module docstring).
+        self.two_apart = True
         self.line_ptr.from_numpy(line_ptr)
         self.order.from_numpy(order)
         self.lower.from_numpy(lower.astype(np.int32))
         self.lower2.from_numpy(lower2.astype(np.int32))
         self.place.from_numpy(where.T.copy())
 
+    def factor(self, A, kind, normal) -> None:
+        """Factor every line's Ã_l (once per solve): block-pentadiagonal while
+        :attr:`two_apart` is set, block-tridiagonal otherwise."""
+        self._factor(A, kind, normal, 1 if self.two_apart else 0)
+
     @ti.kernel
-    def factor(self, A: ti.template(), kind: ti.template(), normal: ti.template()):
-        """Block LDLᵀ of every line's block-pentadiagonal Ã_l (once per solve).
+    def _factor(self, A: ti.template(), kind: ti.template(), normal: ti.template(),
+                two_apart: ti.i32):
+        """Block LDLᵀ of every line's block-pentadiagonal Ã_l (block-tridiagonal where
+        ``two_apart`` is 0: the blocks two apart left out, L_{k,k−2} = 0).
 
         With E_k = Ã[k, k−1], F_k = Ã[k, k−2] (line positions) and L unit lower triangular:
         L_{k,k−2} = F_k D_{k−2}⁻¹, G_k = E_k − F_k L_{k−1,k−2}ᵀ, L_{k,k−1} = G_k D_{k−1}⁻¹,
         D_k = Ã[k, k] − L_{k,k−1} G_kᵀ − L_{k,k−2} F_kᵀ. A cut at k (D_k not positive
         definite) restarts the line there: D_k = Ã[k, k], and nothing couples across it.
         """
+        self.use_two_apart[None] = two_apart  # read by the sweeps
         for l in range(self.line_count):
             inv_1 = ti.Matrix.zero(float, 3, 3)  # D⁻¹ one and two positions back
             inv_2 = ti.Matrix.zero(float, 3, 3)
@@ -171,7 +186,7 @@ class LinePreconditioner:
                     g = _filtered(A.block(code), free, s, free_1, s_1)
                     code2 = self.lower2[k]
                     f = ti.Matrix.zero(float, 3, 3)
-                    if code2 >= 0 and k - 2 >= start:
+                    if two_apart != 0 and code2 >= 0 and k - 2 >= start:
                         f = _filtered(A.block(code2), free, s, free_2, s_2)
                         l2 = f @ inv_2
                         g -= f @ l_prev.transpose()
@@ -201,6 +216,7 @@ class LinePreconditioner:
     @ti.func
     def sweep(self, r: ti.template(), kind: ti.template(), normal: ti.template(), count):
         """y = Ã_l⁻¹ S r on the first ``count`` lines (all or none; a top-level loop)."""
+        two_apart = self.use_two_apart[None]
         for l in range(count):
             a, b = self.line_ptr[l], self.line_ptr[l + 1]
             z_1 = ti.Vector.zero(float, 3)
@@ -208,8 +224,9 @@ class LinePreconditioner:
             # forward: z_k = S r_k − L_{k,k−1} z_{k−1} − L_{k,k−2} z_{k−2}
             for k in range(a, b):
                 i = self.order[k]
-                z = (apply_filter(kind[i], normal[i], r[i]) - self.factor_l[k] @ z_1
-                     - self.factor_l2[k] @ z_2)
+                z = apply_filter(kind[i], normal[i], r[i]) - self.factor_l[k] @ z_1
+                if two_apart != 0:
+                    z -= self.factor_l2[k] @ z_2
                 self.y[k] = self.inv_pivot[k] @ z  # D_k⁻¹ z_k
                 z_2 = z_1
                 z_1 = z
@@ -221,7 +238,7 @@ class LinePreconditioner:
                 yk = self.y[k]
                 if k + 1 < b:
                     yk -= self.factor_l[k + 1].transpose() @ y_1
-                if k + 2 < b:
+                if two_apart != 0 and k + 2 < b:
                     yk -= self.factor_l2[k + 2].transpose() @ y_2
                 self.y[k] = yk
                 y_2 = y_1

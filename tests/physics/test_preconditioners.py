@@ -120,6 +120,65 @@ def test_an_unreachable_tolerance_stops_with_the_solution(small, name):
     assert np.abs(state.dv.to_numpy() - ref).max() <= 1e-6 * np.abs(ref).max()
 
 
+@pytest.mark.parametrize("two_apart", (True, False))
+def test_line_solves_invert_each_thread_lines_band(small, two_apart):
+    """"lines" is Σ_l R_lᵀ B_l⁻¹ R_l over the grid's rows and columns, B_l the restriction of
+    Ã = S A S + (I − S) to line l within two particles along it (the bending triples'
+    reach: the whole restriction) or, with ``two_apart`` cleared, within one; built here in
+    numpy from the dense matrix, on the crumpled, pinned, contact-filtered 8×8 cloth."""
+    from physics.linalg.lines import thread_lines
+
+    model, state, _ = small
+    n = model.particle_count
+    pcg = _solver(model, "lines").pcg
+    pcg.lines.two_apart = two_apart
+    columns = [pcg.apply_preconditioner(model.system, e.reshape(n, 3), state.cons_kind,
+                                        state.cons_normal).ravel() for e in np.eye(3 * n)]
+    got = np.array(columns).T
+    s = _filter(state.cons_kind.to_numpy(), state.cons_normal.to_numpy())
+    big_s = np.zeros((3 * n, 3 * n))
+    for i in range(n):
+        big_s[3 * i:3 * i + 3, 3 * i:3 * i + 3] = s[i]
+    a = model.system.to_dense()
+    a_t = big_s @ a @ big_s + np.eye(3 * n) - big_s
+    line_ptr, order = thread_lines(n, model.grids)
+    reach = 2 if two_apart else 1
+    want = np.zeros((3 * n, 3 * n))
+    for l in range(len(line_ptr) - 1):
+        line = order[line_ptr[l]:line_ptr[l + 1]]
+        dof = (3 * line[:, None] + np.arange(3)).ravel()
+        band = a_t[np.ix_(dof, dof)]
+        pos = np.repeat(np.arange(len(line)), 3)
+        band = np.where(np.abs(pos[:, None] - pos[None, :]) <= reach, band, 0.0)
+        assert np.linalg.eigvalsh(band).min() > 0.0  # no line is cut
+        want[np.ix_(dof, dof)] += np.linalg.inv(band)
+    want = big_s @ want @ big_s
+    assert np.abs(got - want).max() <= 1e-9 * np.abs(want).max()
+
+
+def test_lines_take_the_blocks_two_apart_where_bending_outweighs_the_mass():
+    """bending_rate2 is B/(ρ_A l̄⁴) on a uniform grid (k = B·A/l̄² with the node's area share
+    A, m = ρ_A A: the same at every node), and a step of h factors the lines with the blocks
+    two apart exactly when h² times it reaches TWO_APART_FROM."""
+    import dataclasses
+
+    from physics.integrators.implicit_euler import TWO_APART_FROM, bending_rate2
+
+    material = dataclasses.replace(TEST_MATERIAL, bending_weft=TEST_MATERIAL.bending_warp)
+    b, _ = flat_cloth(material, 0.3, 10)
+    model = b.finalize()
+    spacing = 0.3 / 9
+    rate = bending_rate2(model)
+    assert rate == pytest.approx(
+        material.bending_warp / (material.area_density * spacing ** 4), rel=1e-9)
+    integ = make_integrator("implicit", model, preconditioner="lines")
+    state = model.state()
+    h = (TWO_APART_FROM / rate) ** 0.5
+    for dt, expected in ((1.02 * h, True), (h / 1.02, False)):
+        integ.step(state, Control(), dt)
+        assert integ.pcg.lines.two_apart is expected
+
+
 def test_fewer_iterations_on_a_stiff_cloth():
     """32×32 particles over 1 m, h = 1/60 s (stiff threads against light particles): the line
     solves take the thread couplings exactly, the coarse level the motions of whole patches."""
