@@ -79,9 +79,23 @@ CELL_LIMIT = 1e4
 GUARD_RELEASE_STEPS = 30
 
 
+#: Bucket strides of the cell hash along y and z (x: 1).
+HASH_STRIDE_Y = 7919
+HASH_STRIDE_Z = 104729
+
+
 @ti.func
 def _hash(c, mask):
-    h = (c[0] * 73856093) ^ (c[1] * 19349663) ^ (c[2] * 83492791)
+    """Bucket of cell c: c_x + 7919 c_y + 104729 c_z modulo the table size. Linear, so cells
+    side by side along x get consecutive buckets, and a particle's cells lie next to its
+    grid neighbour's in the tables (their starts and their item lists): the search reads
+    memory in the order the particles come, where a scrambling hash (Teschner et al.'s
+    XOR of three primes, used before) sent every cell to a random place in tables larger
+    than a core's cache at N = 128 (64 Ki buckets). Cells far apart may share a bucket, as
+    with any hash: the searches test every item they read. Taichi's kernel profiler, drop
+    scene seed 0, taking turns with the XOR hash, relative to the CG kernel's time (which the
+    hash does not touch): the guard 20 % and the repulsion 18–27 % faster at N = 64 and 128."""
+    h = c[0] + c[1] * HASH_STRIDE_Y + c[2] * HASH_STRIDE_Z
     return h & mask
 
 
