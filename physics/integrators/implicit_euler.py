@@ -101,7 +101,8 @@ class ImplicitEuler(Integrator):
     preconditioner : "block-jacobi" (default: inverse 3×3 diagonal blocks), "two-level"
         ("lines" plus rigid patch motions as a coarse level, physics.linalg.coarse; what the
         garment pipeline uses, app.scene ``cg_preconditioner``), "lines" (block-tridiagonal
-        solves along the thread lines of every grid, physics.linalg.lines), "jacobi"
+        solves along the thread lines of every grid, pentadiagonal where the bending
+        outweighs the mass, TWO_APART_FROM; physics.linalg.lines), "jacobi"
         (diagonal entries) or "none". Block Jacobi stays the default here: on the drop scene
         at N = 64 the cloth slid off the sphere with "two-level" (it stays with block Jacobi),
         and the lab's figures were taken with it.
