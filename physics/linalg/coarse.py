@@ -31,8 +31,7 @@ from threadpoolctl import ThreadpoolController
 
 from physics.linalg.backend import on_cpu
 from physics.linalg.bsr import storage_entries
-from physics.linalg.filter import apply_filter, filter_matrix
-from physics.state import FREE
+from physics.linalg.filter import apply_filter, filter_block
 
 DOF = 6  # coarse unknowns per patch: three translations, three rotations
 REGULARISATION = 1e-10  # relative to A_c's largest diagonal entry, keeps A_c⁻¹ defined
@@ -278,11 +277,8 @@ class CoarseSpace:
                 # T = [I | −[d]×]: the top rows are B T_j = [B | −B[d_j]×] (row r of
                 # −B[d]× is d × row r of B), the bottom rows [d_i]× B T_j (column c is
                 # d_i × column c of the top).
-                blk = A.block(self.fine_slot[k])
-                if kind[i] != FREE:
-                    blk = filter_matrix(kind[i], normal[i]) @ blk
-                if kind[j] != FREE:
-                    blk = blk @ filter_matrix(kind[j], normal[j])
+                blk = filter_block(A.block(self.fine_slot[k]), kind[i], normal[i], kind[j],
+                                   normal[j])
                 dj = self.offset(j)
                 di = self.offset(i)
                 top = ti.Matrix.zero(float, 3, DOF)

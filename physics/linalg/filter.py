@@ -6,7 +6,7 @@ for a pinned particle; the solvers apply it to velocity changes and residuals.
 
 import taichi as ti
 
-from physics.state import FIXED, NORMAL
+from physics.state import FIXED, FREE, NORMAL
 
 
 @ti.func
@@ -29,3 +29,15 @@ def filter_matrix(kind, normal):
     elif kind == NORMAL:
         s = s - normal.outer_product(normal)
     return s
+
+
+@ti.func
+def filter_block(blk, kind_i, normal_i, kind_j, normal_j):
+    """S_i B S_j for the 3×3 block B coupling particles i and j, the products skipped where
+    a filter is the identity (a free particle)."""
+    out = blk
+    if kind_i != FREE:
+        out = filter_matrix(kind_i, normal_i) @ out
+    if kind_j != FREE:
+        out = out @ filter_matrix(kind_j, normal_j)
+    return out

@@ -38,7 +38,7 @@ import numpy as np
 import taichi as ti
 
 from physics.linalg.bsr import storage_entries
-from physics.linalg.filter import apply_filter, filter_matrix
+from physics.linalg.filter import apply_filter, filter_block, filter_matrix
 from physics.state import FREE
 
 
@@ -87,17 +87,6 @@ def _line_blocks(order: np.ndarray, line_ptr: np.ndarray, row_ptr: np.ndarray,
     first = np.repeat(line_ptr[:-1].astype(np.int64), np.diff(line_ptr))  # each k's line start
     code[np.arange(len(order)) - back < first] = -1
     return code
-
-
-@ti.func
-def _filtered(blk, free_i, s_i, free_j, s_j):
-    """S_i B S_j, the products skipped where a filter is the identity (free particles)."""
-    out = blk
-    if not free_i:
-        out = s_i @ out
-    if not free_j:
-        out = out @ s_j
-    return out
 
 
 @ti.data_oriented
@@ -167,27 +156,25 @@ class LinePreconditioner:
             inv_1 = ti.Matrix.zero(float, 3, 3)  # D⁻¹ one and two positions back
             inv_2 = ti.Matrix.zero(float, 3, 3)
             l_prev = ti.Matrix.zero(float, 3, 3)  # L_{k−1,k−2}
-            s_1 = ti.Matrix.zero(float, 3, 3)  # the filter one and two positions back ...
-            s_2 = ti.Matrix.zero(float, 3, 3)
-            free_1 = 1  # ... and whether it is the identity (a free particle)
-            free_2 = 1
+            i_1 = 0  # the particles one and two positions back
+            i_2 = 0
             start = self.line_ptr[l]  # where the current (uncut) piece of the line begins
             for k in range(self.line_ptr[l], self.line_ptr[l + 1]):
                 i = self.order[k]
-                free = 1 if kind[i] == FREE else 0
-                s = filter_matrix(kind[i], normal[i])
                 d = A.blocks[A.diag_slot[i]]
-                if not free:
+                if kind[i] != FREE:
+                    s = filter_matrix(kind[i], normal[i])
                     d = s @ d @ s + ti.Matrix.identity(float, 3) - s
                 l1 = ti.Matrix.zero(float, 3, 3)
                 l2 = ti.Matrix.zero(float, 3, 3)
                 code = self.lower[k]
                 if code >= 0 and k - 1 >= start:
-                    g = _filtered(A.block(code), free, s, free_1, s_1)
+                    g = filter_block(A.block(code), kind[i], normal[i], kind[i_1], normal[i_1])
                     code2 = self.lower2[k]
                     f = ti.Matrix.zero(float, 3, 3)
                     if two_apart != 0 and code2 >= 0 and k - 2 >= start:
-                        f = _filtered(A.block(code2), free, s, free_2, s_2)
+                        f = filter_block(A.block(code2), kind[i], normal[i], kind[i_2],
+                                         normal[i_2])
                         l2 = f @ inv_2
                         g -= f @ l_prev.transpose()
                     l1 = g @ inv_1
@@ -208,10 +195,8 @@ class LinePreconditioner:
                 inv_2 = inv_1
                 inv_1 = inv
                 l_prev = l1
-                s_2 = s_1
-                s_1 = s
-                free_2 = free_1
-                free_1 = free
+                i_2 = i_1
+                i_1 = i
 
     @ti.func
     def sweep(self, r: ti.template(), kind: ti.template(), normal: ti.template(), count):

@@ -37,9 +37,8 @@ MAX_CHECK_EVERY = 16  # ... and at most, for long solves
 # "jacobi": inverse of the diagonal entries; "block-jacobi": inverse of each particle's 3×3
 # diagonal block (exact for the stiff along-thread blocks nnᵀ of any orientation); "lines":
 # block-tridiagonal (or pentadiagonal) solves along every thread line (physics.linalg.lines;
-# needs the grids);
-# "two-level": "lines" plus a coarse correction by rigid patch motions (physics.linalg.coarse,
-# needs the positions); "none".
+# needs the grids); "two-level": "lines" plus a coarse correction by rigid patch motions
+# (physics.linalg.coarse, needs the positions); "none".
 PRECONDITIONERS = ("jacobi", "block-jacobi", "lines", "two-level", "none")
 
 
