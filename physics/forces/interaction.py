@@ -18,6 +18,18 @@ from physics.forces.assembly import (
 )
 
 
+def rank_codes(entry: np.ndarray, q: int) -> np.ndarray:
+    """(E,) int32: buffer entries (k·q + p)·q + r (interaction k, particles p, r < q ≤ 4) as
+    k·16 + p·4 + r, which a kernel takes apart with shifts and masks. Taken apart by
+    division (k = e // q², p = (e // q) % q, r = e % q) in the low-rank gather, the
+    divisions were a third of the shear's and the bending's assembly (drop scene, N = 64:
+    shear 1.50–1.86 → 1.02–1.04 ms, bending 1.36–1.42 → 0.77–0.84, taking turns)."""
+    if q > 4:
+        raise ValueError(f"rank codes hold at most 4 particles an interaction, not {q}")
+    e = np.asarray(entry, dtype=np.int64)
+    return ((e // (q * q)) * 16 + ((e // q) % q) * 4 + e % q).astype(np.int32)
+
+
 @ti.data_oriented
 class InteractionSet:
     """``count`` interactions of ``arity`` particles each.
@@ -49,6 +61,8 @@ class InteractionSet:
         # All fields at once, before the first from_numpy (one Taichi SNode tree).
         self.idx = ti.field(ti.i32, shape=(n, q))
         self.block_entry = ti.field(ti.i32, n * q * q)  # block entries grouped by slot
+        # Low-rank sets: the same entries as (k, p, r) packed in bits, k·16 + p·4 + r.
+        self.rank_code = ti.field(ti.i32, n * q * q if self.rank else 1)
         self.force_entry = ti.field(ti.i32, n * q)  # force entries grouped by particle
         self.block_buf = ti.Matrix.field(3, 3, float, n * q * q)  # low-rank sets: exact form
         r = self.rank
@@ -96,6 +110,10 @@ class InteractionSet:
             plan = gather_plan(np.asarray(slots).reshape(self.count, -1))
             self.block_targets = load_gather_plan(plan, self.block_entry, self.block_target,
                                                   self.block_ptr)
+            if self.rank:
+                code = np.zeros(self.rank_code.shape[0], dtype=np.int32)
+                code[:len(plan[0])] = rank_codes(plan[0], self.arity)
+                self.rank_code.from_numpy(code)
 
     @ti.func
     def prepare(self, x: ti.template()):
@@ -175,17 +193,17 @@ class InteractionSet:
     @ti.func
     def _gather_low_rank(self, t, blocks: ti.template()):
         """Phase 2 of a low-rank set for block slot t: Σ w_k Σ_ρ g_ρ,p g_ρ,rᵀ (+ w_v,k s_p s_r I
-        under a damping pattern) over its entries (k, p, r), in ascending entry order, onto
-        the slot's current value."""
+        under a damping pattern) over its entries (k, p, r) (their :func:`rank_codes`), in
+        ascending entry order, onto the slot's current value."""
         q = ti.static(self.arity)
         R = ti.static(self.rank)
         s = self.block_target[t]
         acc = blocks[s]
         for e in range(self.block_ptr[t], self.block_ptr[t + 1]):
-            entry = self.block_entry[e]
-            k = entry // (q * q)
-            p = (entry // q) % q
-            r = entry % q
+            code = self.rank_code[e]
+            k = code >> 4
+            p = (code >> 2) & 3
+            r = code & 3
             outer = ti.Matrix.zero(float, 3, 3)
             for rho in ti.static(range(R)):
                 base = (k * R + rho) * q
