@@ -178,6 +178,7 @@ class SelfContact:
         d = float(min_distance) if min_distance else max(model.material.thickness, 0.25 * spacing)
         self.min_distance = d
         self.cell = 1.2 * spacing + d
+        self.inv_cell = 1.0 / self.cell  # cells per metre: _cell multiplies (no division)
         self.stiffness = stiffness
         self.damping = damping
         self.mean_mass = float(np.mean(model.mass_np))
@@ -241,21 +242,17 @@ class SelfContact:
     @ti.func
     def _cell(self, p):
         q = ti.select(p == p, p, 0.0)  # NaN → 0
-        return ti.floor(ti.math.clamp(q, -CELL_LIMIT, CELL_LIMIT) / self.cell, ti.i32)
+        return ti.floor(ti.math.clamp(q, -CELL_LIMIT, CELL_LIMIT) * self.inv_cell, ti.i32)
 
     @ti.func
     def _cell_range(self, c_lo, c_hi, lo, hi):
-        """(first cell, cells per axis, cell count) of the cells c_lo..c_hi (inclusive) that
-        overlap the box [lo, hi]."""
+        """(first cell, cells per axis) of the cells c_lo..c_hi (inclusive) that overlap the
+        box [lo, hi] (none along an axis: 0 cells). Searches visit them in three nested
+        loops, x fastest (no integer divisions, which finding the k-th cell of the range
+        takes)."""
         c0 = ti.max(c_lo, self._cell(lo))
         ext = ti.max(ti.min(c_hi, self._cell(hi)) - c0 + 1, 0)
-        return c0, ext, ext[0] * ext[1] * ext[2]
-
-    @ti.func
-    def _bucket(self, k, c0, ext):
-        """Bucket of the k-th cell of a range (x fastest, z slowest)."""
-        c = c0 + ti.Vector([k % ext[0], (k // ext[0]) % ext[1], k // (ext[0] * ext[1])])
-        return _hash(c, self.mask)
+        return c0, ext
 
     @ti.kernel
     def _build_particles(self, x: ti.template()):
@@ -493,34 +490,36 @@ class SelfContact:
             force = ti.Vector.zero(float, 3)
             dxv = ti.Vector.zero(float, 3)
             diag = ti.Matrix.zero(float, 3, 3)
-            c0, ext, count = self._cell_range(ci - one, ci + one, xi - dd, xi + dd)
-            for kc in range(count):
-                h = self._bucket(kc, c0, ext)
-                for e in range(self.p_start[h], self.p_start[h + 1]):
-                    j = self.p_items[e]
-                    r_vec = xi - x[j]
-                    r = r_vec.norm()
-                    if r < d and r > 1e-12 and j != i:
-                        if self.group[j] != gi:
-                            if not self._coupled(system, i, j):
-                                dup = False
-                                for q in range(cnt):
-                                    if self.nbr[i, q] == j:
-                                        dup = True
-                                if not dup:
-                                    if cnt < self.K:
-                                        u = r_vec / r
-                                        uu = u.outer_product(u)
-                                        rel = v[i] - v[j]
-                                        force += k * (d - r) * u - c * rel.dot(u) * u
-                                        dxv += -k * (uu @ rel)
-                                        diag += -(a_x * k + a_v * c) * uu
-                                        self.nbr[i, cnt] = j
-                                        self.nbr_u[i, cnt] = u
-                                        self.nbr_w[i, cnt] = a_x * k + a_v * c
-                                        cnt += 1
-                                    else:
-                                        overflow += 1
+            c0, ext = self._cell_range(ci - one, ci + one, xi - dd, xi + dd)
+            for iz in range(ext[2]):
+                for iy in range(ext[1]):
+                    for ix in range(ext[0]):
+                        h = _hash(c0 + ti.Vector([ix, iy, iz]), self.mask)
+                        for e in range(self.p_start[h], self.p_start[h + 1]):
+                            j = self.p_items[e]
+                            r_vec = xi - x[j]
+                            r = r_vec.norm()
+                            if r < d and r > 1e-12 and j != i:
+                                if self.group[j] != gi:
+                                    if not self._coupled(system, i, j):
+                                        dup = False
+                                        for q in range(cnt):
+                                            if self.nbr[i, q] == j:
+                                                dup = True
+                                        if not dup:
+                                            if cnt < self.K:
+                                                u = r_vec / r
+                                                uu = u.outer_product(u)
+                                                rel = v[i] - v[j]
+                                                force += k * (d - r) * u - c * rel.dot(u) * u
+                                                dxv += -k * (uu @ rel)
+                                                diag += -(a_x * k + a_v * c) * uu
+                                                self.nbr[i, cnt] = j
+                                                self.nbr_u[i, cnt] = u
+                                                self.nbr_w[i, cnt] = a_x * k + a_v * c
+                                                cnt += 1
+                                            else:
+                                                overflow += 1
             # Point–triangle repulsion (one-sided, diagonal Jacobian).
             best = d
             best_n = ti.Vector.zero(float, 3)
@@ -610,18 +609,20 @@ class SelfContact:
 
     # -- crossing guard (collider interface) ------------------------------------------------------
     @ti.func
-    def _scan(self, i, c0, ext, count, start: ti.template(), items: ti.template(),
+    def _scan(self, i, c0, ext, start: ti.template(), items: ti.template(),
               x: ti.template(), x_prev: ti.template(), plo, phi, retest, best_t, best_n,
               best_s1, best_side, best_tri):
         """:meth:`_crossing` for the triangles in the buckets of a cell range (those with a
         moved triangle only, unless ``retest``), listed by ``start`` / ``items``."""
-        for kc in range(count):
-            h = self._bucket(kc, c0, ext)
-            if retest != 0 or self.b_moved[h] != 0:
-                for e in range(start[h], start[h + 1]):
-                    best_t, best_n, best_s1, best_side, best_tri = self._crossing(
-                        i, items[e], x, x_prev, plo, phi, retest, best_t, best_n, best_s1,
-                        best_side, best_tri)
+        for iz in range(ext[2]):
+            for iy in range(ext[1]):
+                for ix in range(ext[0]):
+                    h = _hash(c0 + ti.Vector([ix, iy, iz]), self.mask)
+                    if retest != 0 or self.b_moved[h] != 0:
+                        for e in range(start[h], start[h + 1]):
+                            best_t, best_n, best_s1, best_side, best_tri = self._crossing(
+                                i, items[e], x, x_prev, plo, phi, retest, best_t, best_n,
+                                best_s1, best_side, best_tri)
         return best_t, best_n, best_s1, best_side, best_tri
 
     @ti.func
@@ -641,32 +642,37 @@ class SelfContact:
     @ti.func
     def _crossing_test(self, i, t, x: ti.template(), x_prev: ti.template(), best_t, best_n,
                        best_s1, best_side, best_tri):
-        """The narrow phase of :meth:`_crossing`."""
-        xi = x[i]
-        pi = x_prev[i]
+        """The narrow phase of :meth:`_crossing`. A triangle with a corner at i is skipped
+        before its plane is tested (:meth:`_near_triangle` would reject it; i lies in its
+        plane, so rounding alone can make the signed distances differ in sign: every one of
+        a particle's six triangles passes the box test, and such a sign change sent it
+        through the inside test)."""
         tri = self.model.triangles[t]
-        a0 = x_prev[tri[0]]
-        a1 = x[tri[0]]
-        n0 = self.t_n0[t]
-        n1 = self.t_n1[t]
-        s0 = (pi - a0).dot(n0)
-        s1 = (xi - a1).dot(n1)
-        if s0 * s1 < 0.0 or (s1 == 0.0 and s0 != 0.0):
-            tt = s0 / (s0 - s1)
-            if tt < best_t:
-                pt = pi + tt * (xi - pi)
-                b0 = x_prev[tri[1]]
-                c0 = x_prev[tri[2]]
-                at = a0 + tt * (a1 - a0)
-                bt = b0 + tt * (x[tri[1]] - b0)
-                ct = c0 + tt * (x[tri[2]] - c0)
-                if _inside_tri(pt, at, bt, ct, 1e-6):
-                    if not self._near_triangle(self.model.system, i, tri):
-                        best_t = tt
-                        best_n = n1
-                        best_s1 = s1
-                        best_side = 1.0 if s0 > 0.0 else -1.0
-                        best_tri = t
+        if tri[0] != i and tri[1] != i and tri[2] != i:
+            xi = x[i]
+            pi = x_prev[i]
+            a0 = x_prev[tri[0]]
+            a1 = x[tri[0]]
+            n0 = self.t_n0[t]
+            n1 = self.t_n1[t]
+            s0 = (pi - a0).dot(n0)
+            s1 = (xi - a1).dot(n1)
+            if s0 * s1 < 0.0 or (s1 == 0.0 and s0 != 0.0):
+                tt = s0 / (s0 - s1)
+                if tt < best_t:
+                    pt = pi + tt * (xi - pi)
+                    b0 = x_prev[tri[1]]
+                    c0 = x_prev[tri[2]]
+                    at = a0 + tt * (a1 - a0)
+                    bt = b0 + tt * (x[tri[1]] - b0)
+                    ct = c0 + tt * (x[tri[2]] - c0)
+                    if _inside_tri(pt, at, bt, ct, 1e-6):
+                        if not self._near_triangle(self.model.system, i, tri):
+                            best_t = tt
+                            best_n = n1
+                            best_s1 = s1
+                            best_side = 1.0 if s0 > 0.0 else -1.0
+                            best_tri = t
         return best_t, best_n, best_s1, best_side, best_tri
 
     @ti.kernel
@@ -710,19 +716,18 @@ class SelfContact:
                 best_tri = -1
                 mid = self._cell(xi - w)
                 # Triangles listed in every cell they overlap: the cells of i's own box.
-                c0, ext, count = self._cell_range(mid - GUARD_REACH, mid + GUARD_REACH, plo,
-                                                  phi)
+                c0, ext = self._cell_range(mid - GUARD_REACH, mid + GUARD_REACH, plo, phi)
                 best_t, best_n, best_s1, best_side, best_tri = self._scan(
-                    i, c0, ext, count, self.t_start, self.t_items, x, x_prev, plo, phi,
+                    i, c0, ext, self.t_start, self.t_items, x, x_prev, plo, phi,
                     retest, best_t, best_n, best_s1, best_side, best_tri)
                 # Fast triangles, by centroid: the cells around i's box, cut to it ± reach.
                 if fast > 0:
-                    c0, ext, count = self._cell_range(
+                    c0, ext = self._cell_range(
                         ti.max(self._cell(plo) - 1, mid - GUARD_REACH),
                         ti.min(self._cell(phi) + 1, mid + GUARD_REACH), plo - reach,
                         phi + reach)
                     best_t, best_n, best_s1, best_side, best_tri = self._scan(
-                        i, c0, ext, count, self.g_start, self.g_items, x, x_prev, plo, phi,
+                        i, c0, ext, self.g_start, self.g_items, x, x_prev, plo, phi,
                         retest, best_t, best_n, best_s1, best_side, best_tri)
                 if best_t <= 1.0:
                     found += 1
