@@ -18,8 +18,8 @@ scalars and of what kind — under the identities of the template arguments. A l
 the same template arguments (the same objects, checked through weak references, or the same
 primitive values) makes a launch context, sets its scalars and launches: the same compiled
 code with the same arguments, so results are bit for bit those of Taichi's path. Anything
-else takes Taichi's path unchanged: keyword arguments, autodiff, kernels that return values or
-print, external-array or other non-scalar arguments, a program reset (``ti.reset``/``ti.init``
+else takes Taichi's path unchanged: keyword arguments, autodiff, kernels that print,
+external-array or other non-scalar arguments, a program reset (``ti.reset``/``ti.init``
 give a new runtime), or new fields since the last launch (Taichi then materialises and checks
 them as usual).
 
@@ -41,13 +41,14 @@ _FLOAT, _INT = 0, 1
 class _Launch:
     """What a cached call needs: compiled kernel and data, scalar slots, template checks."""
 
-    __slots__ = ("runtime", "t_kernel", "data", "scalars", "refs", "fields")
+    __slots__ = ("runtime", "t_kernel", "data", "scalars", "refs", "fields", "returns")
 
-    def __init__(self, runtime, t_kernel, data, scalars, refs, fields):
+    def __init__(self, runtime, t_kernel, data, scalars, refs, fields, returns):
         self.runtime = runtime
         self.t_kernel = t_kernel
         self.data = data
         self.scalars = scalars  # ((argument index, launch index, _FLOAT | _INT), ...)
+        self.returns = returns  # the kernel's return types, or None
         self.refs = refs  # ((argument index, weak reference), ...) of the template objects
         # fields declared since the runtime last materialised (Taichi clears its list then):
         # a launch with more pending takes Taichi's path, which materialises them
@@ -93,7 +94,7 @@ def _scalar_plan(kernel) -> tuple | None:
 def cache_kernel_launches() -> None:
     """Make Taichi kernels reuse their argument handling between calls; returns whether it
     was installed. Idempotent; a no-op (False) on a Taichi other than 1.7."""
-    from taichi.lang import impl
+    from taichi.lang import impl, runtime_ops
     from taichi.lang.enums import AutodiffMode
     from taichi.lang.exception import handle_exception_from_cpp
     from taichi.lang.kernel_impl import Kernel
@@ -133,9 +134,14 @@ def cache_kernel_launches() -> None:
                     runtime.prog.launch_kernel(launch.data, ctx)
                 except Exception as e:  # as Taichi's own launch reports it
                     raise handle_exception_from_cpp(e) from None
-                return None
+                if launch.returns is None:
+                    return None
+                runtime_ops.sync()  # then the values, as Taichi's own launch reads them
+                values = [self.construct_kernel_ret(ctx, t, (i,))
+                          for i, t in enumerate(launch.returns)]
+                return values[0] if len(values) == 1 else values
         result = original(self, *args)
-        if self.return_type is not None or self.has_print:
+        if self.has_print:
             return result
         plan = _scalar_plan(self)
         if plan is None:
@@ -153,8 +159,9 @@ def cache_kernel_launches() -> None:
         t_kernel = self.compiled_kernels[instance_key]
         prog = runtime.prog
         data = prog.compile_kernel(prog.config(), prog.get_device_caps(), t_kernel)
+        returns = tuple(self.return_type) if self.return_type is not None else None
         cache[key] = _Launch(runtime, t_kernel, data, plan, tuple(refs),
-                             len(runtime.global_vars))
+                             len(runtime.global_vars), returns)
         return result
 
     call.original = original

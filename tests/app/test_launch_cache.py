@@ -1,5 +1,6 @@
 """app.launch_cache: a kernel called again with the same template arguments launches the same
-compiled code with its new scalar arguments, and every other call behaves as Taichi's own.
+compiled code with its new scalar arguments (and returns its value), and every other call
+behaves as Taichi's own.
 
 Each check compares against what the kernel must compute (plain arithmetic on the fields'
 contents), so a launch that used a stale kernel, stale scalars or the wrong field fails.
@@ -102,7 +103,17 @@ def test_primitive_template_arguments_pick_their_instance():
         np.testing.assert_array_equal(y.to_numpy(), sign * np.arange(n))
 
 
-def test_returns_keywords_and_new_fields_take_taichis_path():
+def test_a_cached_launch_returns_the_kernels_value():
+    n = 7
+    a = Axpy(n, 0.0)
+    x, y = _fields(n)
+    for s, k in [(1.0, 0), (2.0, 1), (-0.5, 3), (4.0, -2)]:  # from the second call: cached
+        a.run(x, y, s, k)
+        assert a.total(y) == pytest.approx(s * 21.0 + n * k, abs=1e-12)
+    assert len(Axpy.total._primal._drapesim_launches) >= 1
+
+
+def test_keywords_and_new_fields_take_taichis_path():
     n = 7
     a = Axpy(n, 0.0)
     x, y = _fields(n)
