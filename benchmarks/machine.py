@@ -1,7 +1,7 @@
 """What this machine gives a Taichi CPU program: memory bandwidth, thread scaling, launch cost.
 
 The drop scene's figures (issue 7) are bounded by the machine as much as by the code. This
-script measures the four limits that matter for them, each in its own process (Taichi fixes
+script measures the limits that matter for them, each in its own process (Taichi fixes
 the thread count at ``ti.init``), and prints medians:
 
 * **bandwidth** — a kernel that reads and writes a 72 MB field of 3×3 float64 blocks (like
@@ -17,7 +17,11 @@ the thread count at ``ti.init``), and prints medians:
   thread waits while a worker runs the loop, even with one thread);
 * **call** — the same loop as a method of a ``@ti.data_oriented`` class taking two fields
   and a scalar, as the step's kernels are called, with Taichi's own argument handling and
-  with ``app.launch_cache`` [µs]: the Python cost of a launch.
+  with ``app.launch_cache`` [µs]: the Python cost of a launch;
+* **working set** — a serial kernel scaling one float64 field into another, the two
+  together 2 to 32 MB, again and again, on one thread [GB/s read and written]: how much data
+  a CG iteration may stream before it runs at memory speed instead of cache speed (the drop
+  scene's CG reads about 4 MB an iteration at N = 64, about 17 MB at N = 128).
 
     .venv/bin/python benchmarks/machine.py [--repeat 30]
 """
@@ -64,6 +68,23 @@ def _measure(threads: int, what: str, repeat: int) -> float | dict:
                 b[i] = 1.0001 * a[i]
 
         return 2 * 72 * n / _median_s(ti, copy, repeat) / 1e9  # [GB/s]
+    if what == "working-set":
+        sizes = (2, 4, 8, 12, 16, 24, 32)  # [MB], the two halves together
+        src = ti.field(ti.f64, sizes[-1] * 2**16)
+        dst = ti.field(ti.f64, sizes[-1] * 2**16)
+        src.fill(1.0)
+        out = {}
+
+        @ti.kernel
+        def scale(m: ti.i32):
+            ti.loop_config(serialize=True)
+            for i in range(m):
+                dst[i] = 1.0001 * src[i]
+
+        for mb in sizes:
+            m = mb * 2**16  # float64 values in each half
+            out[str(mb)] = 16 * m / _median_s(ti, lambda m=m: scale(m), repeat) / 1e9  # [GB/s]
+        return out
     if what in ("long", "short"):
         n, inner = 4096, (300 if what == "long" else 30)
         a = ti.field(ti.f64, n)
@@ -151,6 +172,7 @@ def main() -> None:
     short = [probe(t, "short", args.repeat) for t in (1, 2)]
     launch = probe(1, "launch", max(args.repeat, 200))
     call = probe(1, "call", max(args.repeat, 200))
+    sets = probe(1, "working-set", args.repeat)
     print(f"  bandwidth      {bw[0]:7.1f} GB/s one thread, {bw[1]:7.1f} two "
           f"({bw[1] / bw[0]:.2f}×)")
     print(f"  long kernel    {long_[0]:7.2f} ms one thread, {long_[1]:7.2f} two "
@@ -161,6 +183,8 @@ def main() -> None:
           f"{launch['serial']:.1f} serial (one thread, 16 elements)")
     print(f"  call           {call['taichi']:7.1f} µs a data-oriented kernel (2 fields, 1 "
           f"scalar), {call['cached']:.1f} with app.launch_cache")
+    print("  working set    " + ", ".join(f"{mb} MB {gbs:.1f}" for mb, gbs in sets.items())
+          + " GB/s (one thread, one field scaled into another again and again)")
 
 
 if __name__ == "__main__":
