@@ -41,20 +41,6 @@ from physics.linalg.bsr import storage_entries
 from physics.linalg.filter import apply_filter, filter_block, filter_matrix
 from physics.state import FREE
 
-#: The line factors' storage type. Every iteration the forward sweep reads three 3×3 factors
-#: a line position and the backward sweep two (7.1 MB in float64 at N = 128, pentadiagonal).
-#: Stored in float32 side by side and read into float64 (the sweeps accumulate in float64),
-#: an iteration of the lines preconditioner took 1.39 → 1.10, 1.14 → 1.04, 1.86 → 1.73 and
-#: 0.98 → 1.01 ms on the drop scene's system at N = 128 (a script solving it with both,
-#: taking turns, capped iteration counts); the same at N = 64, whose factors are 1.8 MB.
-#: The CG's working set at N = 128 (matrix blocks 8.2 MB, the factors, vectors 4.7 MB) is
-#: past what this VM's cache holds (``benchmarks/machine.py``'s working-set line: 34 GB/s
-#: with 8 MB, 17 with 32 MB; a numpy sum at another minute 33–42 GB/s to 8 MB, 7–12 from
-#: 16 MB: the VM's neighbours move it). The preconditioner stays symmetric positive definite
-#: (D_k⁻¹ is symmetrised before it is rounded; the sweeps read the same rounded L and D⁻¹)
-#: and fixed within a solve.
-FACTOR_DTYPE = ti.f32
-
 
 def thread_lines(particle_count: int, grids) -> tuple[np.ndarray, np.ndarray]:
     """Particle sequences of every row line and every column line, flattened.
@@ -135,9 +121,9 @@ class LinePreconditioner:
         self.lower = ti.field(ti.i32, m)
         self.lower2 = ti.field(ti.i32, m)
         self.place = ti.Vector.field(2, ti.i32, n)
-        # The factors of line position k side by side: [k, 0] D_k⁻¹ of the block LDLᵀ,
-        # [k, 1] L_{k,k−1} (unit lower L), [k, 2] L_{k,k−2}; stored in float32 (FACTOR_DTYPE).
-        self.factors = ti.Matrix.field(3, 3, FACTOR_DTYPE, (m, 3))
+        self.inv_pivot = ti.Matrix.field(3, 3, float, m)  # D_k⁻¹ of the block LDLᵀ
+        self.factor_l = ti.Matrix.field(3, 3, float, m)  # L_{k,k−1} (unit lower L)
+        self.factor_l2 = ti.Matrix.field(3, 3, float, m)  # L_{k,k−2}
         self.y = ti.Vector.field(3, float, m)  # per line position: the line solve's values
         self.use_two_apart = ti.field(ti.i32, ())  # as factored last
         #: Factor with the blocks two apart (pentadiagonal); the caller may clear it where
@@ -203,21 +189,14 @@ class LinePreconditioner:
                 inv = ti.Matrix.identity(float, 3)
                 if d.determinant() > 0:
                     inv = d.inverse()
-                    inv = 0.5 * (inv + inv.transpose())  # rounded alike: stays symmetric
-                self.factors[k, 0] = ti.cast(inv, FACTOR_DTYPE)
-                self.factors[k, 1] = ti.cast(l1, FACTOR_DTYPE)
-                self.factors[k, 2] = ti.cast(l2, FACTOR_DTYPE)
+                self.inv_pivot[k] = inv
+                self.factor_l[k] = l1
+                self.factor_l2[k] = l2
                 inv_2 = inv_1
                 inv_1 = inv
                 l_prev = l1
                 i_2 = i_1
                 i_1 = i
-
-    @ti.func
-    def _stored(self, k, which: ti.template()):
-        """Factor ``which`` (0: D_k⁻¹, 1: L_{k,k−1}, 2: L_{k,k−2}) of line position k, in the
-        solve's float type."""
-        return ti.cast(self.factors[k, which], float)
 
     @ti.func
     def sweep(self, r: ti.template(), kind: ti.template(), normal: ti.template(), count):
@@ -230,10 +209,10 @@ class LinePreconditioner:
             # forward: z_k = S r_k − L_{k,k−1} z_{k−1} − L_{k,k−2} z_{k−2}
             for k in range(a, b):
                 i = self.order[k]
-                z = apply_filter(kind[i], normal[i], r[i]) - self._stored(k, 1) @ z_1
+                z = apply_filter(kind[i], normal[i], r[i]) - self.factor_l[k] @ z_1
                 if two_apart != 0:
-                    z -= self._stored(k, 2) @ z_2
-                self.y[k] = self._stored(k, 0) @ z  # D_k⁻¹ z_k
+                    z -= self.factor_l2[k] @ z_2
+                self.y[k] = self.inv_pivot[k] @ z  # D_k⁻¹ z_k
                 z_2 = z_1
                 z_1 = z
             y_1 = ti.Vector.zero(float, 3)
@@ -243,9 +222,9 @@ class LinePreconditioner:
                 k = b - 1 - t
                 yk = self.y[k]
                 if k + 1 < b:
-                    yk -= self._stored(k + 1, 1).transpose() @ y_1
+                    yk -= self.factor_l[k + 1].transpose() @ y_1
                 if two_apart != 0 and k + 2 < b:
-                    yk -= self._stored(k + 2, 2).transpose() @ y_2
+                    yk -= self.factor_l2[k + 2].transpose() @ y_2
                 self.y[k] = yk
                 y_2 = y_1
                 y_1 = yk

@@ -125,8 +125,7 @@ def test_line_solves_invert_each_thread_lines_band(small, two_apart):
     """"lines" is Σ_l R_lᵀ B_l⁻¹ R_l over the grid's rows and columns, B_l the restriction of
     Ã = S A S + (I − S) to line l within two particles along it (the bending triples'
     reach: the whole restriction) or, with ``two_apart`` cleared, within one; built here in
-    numpy from the dense matrix, on the crumpled, pinned, contact-filtered 8×8 cloth. Within
-    float32 rounding (1e-6 of the largest entry): the factors are stored in float32."""
+    numpy from the dense matrix, on the crumpled, pinned, contact-filtered 8×8 cloth."""
     from physics.linalg.lines import thread_lines
 
     model, state, _ = small
@@ -154,7 +153,7 @@ def test_line_solves_invert_each_thread_lines_band(small, two_apart):
         assert np.linalg.eigvalsh(band).min() > 0.0  # no line is cut
         want[np.ix_(dof, dof)] += np.linalg.inv(band)
     want = big_s @ want @ big_s
-    assert np.abs(got - want).max() <= 1e-6 * np.abs(want).max()
+    assert np.abs(got - want).max() <= 1e-9 * np.abs(want).max()
 
 
 def test_lines_take_the_blocks_two_apart_where_bending_outweighs_the_mass():
