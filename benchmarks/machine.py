@@ -21,7 +21,7 @@ the thread count at ``ti.init``), and prints medians:
 * **working set** — a serial kernel scaling one float64 field into another, the two
   together 2 to 32 MB, again and again, on one thread [GB/s read and written]: how much data
   a CG iteration may stream before it runs at memory speed instead of cache speed (the drop
-  scene's CG reads about 4 MB an iteration at N = 64, about 17 MB at N = 128).
+  scene's CG reads about 5 MB an iteration at N = 64, about 20 MB at N = 128).
 
     .venv/bin/python benchmarks/machine.py [--repeat 30]
 """
