@@ -7,10 +7,12 @@ velocities [m/s]); filtered, P_i = S_i [I | −[(x_i − x̄_I)/ρ_I]×]. The co
 
     A_c = Pᵀ (S A S) P
 
-is rebuilt every solve (A changes every step): a Taichi gather over the fine blocks of each
-coarse 6×6 block (a, b), a ≤ b (A_c is symmetric: the lower blocks are their transposes; no
-atomics); numpy scatters it into a matrix, decouples the unknowns the filter removed, adds
-1e-10 of the largest diagonal entry and factors it. On a CPU backend ("factored") the
+is rebuilt every solve (A changes every step): on one CPU thread a pass over the stored fine
+blocks in storage order, each added into its coarse 6×6 block (a, b), a ≤ b (A_c is
+symmetric: the lower blocks are their transposes), elsewhere a Taichi gather over the fine
+blocks of each coarse block (no atomics); numpy scatters it into a matrix, decouples the
+unknowns the filter removed, adds 1e-10 of the largest diagonal entry and factors it. On a
+CPU backend ("factored") the
 patches are numbered so that A_c is banded, the matrix is LAPACK's band storage (a kernel
 writes it into a numpy array) and the banded Cholesky pbtrf factors it (about m·kd²
 multiply-adds for half-bandwidth kd); elsewhere it is dense and inverted (potrf + potri on
@@ -29,7 +31,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 from threadpoolctl import ThreadpoolController
 
-from physics.linalg.backend import on_cpu
+from physics.linalg.backend import on_cpu, one_thread
 from physics.linalg.bsr import storage_entries
 from physics.linalg.filter import apply_filter, filter_block
 
@@ -142,11 +144,20 @@ class CoarseSpace:
         factor as a band of kd = 107 rather than a dense 1,536 (with the 600-unknown cap
         of the dense level they were 10×10 patches of 13×13 particles, and CG took 1.7
         times the iterations of N = 64; now about the same number).
+    scatter : bool or None, assemble A_c by adding each stored fine block into its coarse
+        block in storage order (:meth:`_assemble_scatter`, needs the loop's iterations in
+        order) rather than by a gather per coarse block (:meth:`_assemble`, parallel over
+        the coarse blocks); None (default): scatter on one CPU thread
+        (physics.linalg.backend.one_thread). Drop scene at N = 128, one captured system:
+        1.28 ms against 1.94 (0.29 against 0.41 at N = 64); the two differ by rounding
+        (1e-15 of the largest entry).
     """
 
     def __init__(self, particle_count: int, grids, row_ptr: np.ndarray, col: np.ndarray,
-                 size: int = 8, max_unknowns: int = 600, factored: bool | None = None):
+                 size: int = 8, max_unknowns: int = 600, factored: bool | None = None,
+                 scatter: bool | None = None):
         self.factored = on_cpu() if factored is None else bool(factored)
+        self.scatter = one_thread() if scatter is None else bool(scatter)
         grids = list(grids)
         largest = max((max(g.rows, g.cols) for g in grids), default=1)
         n = particle_count
@@ -192,10 +203,17 @@ class CoarseSpace:
         self.patch = ti.field(ti.i32, n)
         self.member_ptr = ti.field(ti.i32, nagg + 1)
         self.members = ti.field(ti.i32, max(len(members), 1))
+        # the gather's lists (fine entries by coarse block), or the scatter's targets
+        gathered = 0 if self.scatter else len(fine)
         self.fine_ptr = ti.field(ti.i32, self.block_count + 1)
-        self.fine_slot = ti.field(ti.i32, max(len(fine), 1))
-        self.fine_row = ti.field(ti.i32, max(len(fine), 1))
-        self.fine_col = ti.field(ti.i32, max(len(fine), 1))
+        self.fine_slot = ti.field(ti.i32, max(gathered, 1))
+        self.fine_row = ti.field(ti.i32, max(gathered, 1))
+        self.fine_col = ti.field(ti.i32, max(gathered, 1))
+        # scatter: the stored (upper) fine blocks in storage order, each added into its
+        # coarse block (_assemble_scatter): 4·block + how, −1 outside every patch.
+        upper = col >= rows
+        ui, uj = rows[upper], col[upper]
+        self.up_target = ti.field(ti.i32, max(int(upper.sum()), 1) if self.scatter else 1)
         self.blocks = ti.Matrix.field(DOF, DOF, float, self.block_count)
         self.centre = ti.Vector.field(3, float, nagg)
         self.radius = ti.field(float, nagg)
@@ -213,7 +231,13 @@ class CoarseSpace:
             self.band = ti.field(ti.f32, (self.m, self.kd + 1))
             self.block_row = ti.field(ti.i32, max(self.block_count, 1))
             self.block_col = ti.field(ti.i32, max(self.block_count, 1))
-            self._ab = np.zeros((self.kd + 1, self.m))  # LAPACK's band storage of A_c
+            # LAPACK's band storage of A_c, (kd + 1) × m in Fortran order (the transpose of a
+            # C-ordered m × (kd + 1) array, which the kernels write and read): handed to
+            # LAPACK in C order, the band was first copied into Fortran order, 0.4 of the
+            # 1.2 ms of dpbtrf at N = 128. The factorisation overwrites a copy (_work), so
+            # that a failed one can be retried from the band.
+            self._ab = np.zeros((self.m, self.kd + 1)).T
+            self._work = np.zeros((self.m, self.kd + 1)).T
         else:
             self.dense = ti.field(float, (self.m, self.m))
         self.active = ti.field(ti.i32, ())
@@ -226,8 +250,16 @@ class CoarseSpace:
         if self.factored and self.block_count:
             self.block_row.from_numpy(self.block_rows.astype(np.int32))
             self.block_col.from_numpy(self.block_cols.astype(np.int32))
-        self.fine_ptr.from_numpy(np.append(start, len(fine)).astype(np.int32))
-        if len(fine):
+        if gathered:
+            self.fine_ptr.from_numpy(np.append(start, len(fine)).astype(np.int32))
+        if self.scatter and upper.any():
+            pa, pb = agg[ui], agg[uj]
+            lo, hi = np.minimum(pa, pb), np.maximum(pa, pb)
+            cb = np.searchsorted(ukey, lo * nagg + hi)
+            how = np.where(pa < pb, 0, np.where(pa > pb, 1, np.where(ui == uj, 3, 2)))
+            code = np.where((pa >= 0) & (pb >= 0), 4 * cb + how, -1)
+            self.up_target.from_numpy(code.astype(np.int32))
+        if gathered:
             self.fine_slot.from_numpy(storage_entries(row_ptr, col)[fine].astype(np.int32))
             self.fine_row.from_numpy(rows[fine].astype(np.int32))
             self.fine_col.from_numpy(col[fine].astype(np.int32))
@@ -294,14 +326,67 @@ class CoarseSpace:
                         acc[3 + r, c] += low[r]
             self.blocks[b] = acc
 
+    @ti.kernel
+    def _assemble_scatter(self, A: ti.template(), x: ti.template(), kind: ti.template(),
+                          normal: ti.template()):
+        """The blocks of :meth:`_assemble` on one thread: every stored fine block B_ij
+        (i ≤ j) once, in storage order, M = P_iᵀ B P_j added to its coarse block (a, b) as
+        M (a < b), Mᵀ (a > b: the block (b, a) gets P_jᵀ B_ijᵀ P_i), M + Mᵀ (one patch, i ≠ j:
+        the fine pattern holds B_ij and its transpose) or M (i = j). A row's consecutive
+        blocks with the same target share T_iᵀ: their B T_j are summed first."""
+        for c in range(self.block_count):
+            self.blocks[c] = ti.Matrix.zero(float, DOF, DOF)
+        for _ in range(1):
+            for i in range(self.n):
+                di = self.offset(i)
+                top = ti.Matrix.zero(float, 3, DOF)  # Σ S_i B S_j T_j over the run
+                run = -1  # the run's target code
+                for k in range(A.up_ptr[i], A.up_ptr[i + 1] + 1):
+                    code = -1
+                    if k < A.up_ptr[i + 1]:
+                        code = self.up_target[k]
+                    if code != run and run >= 0:
+                        self._add_term(run, di, top)
+                        top = ti.Matrix.zero(float, 3, DOF)
+                    run = code
+                    if code >= 0:
+                        j = A.up_col[k]
+                        blk = filter_block(A.blocks[k], kind[i], normal[i], kind[j], normal[j])
+                        dj = self.offset(j)
+                        for r in ti.static(range(3)):
+                            rot = dj.cross(ti.Vector([blk[r, 0], blk[r, 1], blk[r, 2]]))
+                            for c in ti.static(range(3)):
+                                top[r, c] += blk[r, c]
+                                top[r, 3 + c] += rot[c]
+
+    @ti.func
+    def _add_term(self, code, di, top):
+        """Coarse block code >> 2 += T_iᵀ W (W = top, 3×6), as code & 3 says (see
+        :meth:`_assemble_scatter`)."""
+        m = ti.Matrix.zero(float, DOF, DOF)
+        for c in ti.static(range(DOF)):
+            low = di.cross(ti.Vector([top[0, c], top[1, c], top[2, c]]))
+            for r in ti.static(range(3)):
+                m[r, c] = top[r, c]
+                m[3 + r, c] = low[r]
+        how = code & 3
+        if how == 1:
+            m = m.transpose()
+        elif how == 2:
+            m += m.transpose()
+        self.blocks[code >> 2] += m
+
     def build(self, A, x, kind, normal) -> None:
         """Rebuild A_c = Pᵀ S A S P for the current matrix and positions, and factor (or
         invert) it."""
         self._centres(x)
-        self._assemble(A, x, kind, normal)
+        if self.scatter:
+            self._assemble_scatter(A, x, kind, normal)
+        else:
+            self._assemble(A, x, kind, normal)
         if self.factored:
             self._ab.fill(0.0)
-            self._to_band(self._ab)
+            self._to_band(self._ab.T)
             if not np.isfinite(self._ab).all():
                 self._deactivate()  # no system: no correction
                 return
@@ -314,11 +399,11 @@ class CoarseSpace:
             self._invert_dense(blocks)
 
     @ti.kernel
-    def _to_band(self, ab: ti.types.ndarray()):
-        """A_c into LAPACK's lower band storage ab[i − j, j] = A_c[i, j] (i ≥ j; zero
-        before): an upper block (a, b), a < b, gives the entries below the diagonal as its
-        transpose, a diagonal block the mean of its two triangles (a Taichi kernel writing
-        the numpy array: no field copied out and scattered in numpy)."""
+    def _to_band(self, ab_t: ti.types.ndarray()):
+        """A_c into the transpose of LAPACK's lower band storage, ab_t[j, i − j] = A_c[i, j]
+        (i ≥ j; zero before): an upper block (a, b), a < b, gives the entries below the
+        diagonal as its transpose, a diagonal block the mean of its two triangles (a Taichi
+        kernel writing the numpy array: no field copied out and scattered in numpy)."""
         for b in range(self.block_count):
             blk = self.blocks[b]
             ra = self.block_row[b]
@@ -327,12 +412,12 @@ class CoarseSpace:
                 for q in ti.static(range(DOF)):
                     if ra == rb:
                         if ti.static(p > q):
-                            ab[p - q, DOF * ra + q] = 0.5 * (blk[p, q] + blk[q, p])
+                            ab_t[DOF * ra + q, p - q] = 0.5 * (blk[p, q] + blk[q, p])
                         elif ti.static(p == q):
-                            ab[0, DOF * ra + p] = blk[p, p]
+                            ab_t[DOF * ra + p, 0] = blk[p, p]
                     else:
                         i = DOF * ra + p
-                        ab[DOF * rb + q - i, i] = blk[p, q]
+                        ab_t[i, DOF * rb + q - i] = blk[p, q]
 
     @ti.kernel
     def _load_band(self, out_t: ti.types.ndarray()):
@@ -364,7 +449,13 @@ class CoarseSpace:
         def raise_diagonal(e: float) -> None:
             ab[0] += e
 
-        out = _factor_regularised(lambda: lapack.dpbtrf(ab, lower=1), raise_diagonal, eps)
+        work = self._work if ab.shape == self._work.shape else np.zeros(ab.shape[::-1]).T
+
+        def factor():
+            work[...] = ab  # Fortran order to Fortran order: a plain copy
+            return lapack.dpbtrf(work, lower=1, overwrite_ab=1)
+
+        out = _factor_regularised(factor, raise_diagonal, eps)
         if out is None:
             self._deactivate()  # not positive definite: this solve runs on "lines" alone
             return

@@ -251,19 +251,22 @@ def _skew(d: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -d[2], d[1]], [d[2], 0.0, -d[0]], [-d[1], d[0], 0.0]])
 
 
-def test_coarse_level_is_the_galerkin_product_of_rigid_patch_motions():
+@pytest.mark.parametrize("scatter", [True, False])
+def test_coarse_level_is_the_galerkin_product_of_rigid_patch_motions(scatter):
     """The coarse level's matrix is Pᵀ S A S P and its correction P A_c⁻¹ Pᵀ r, with P the
     filtered rigid motions of the patches, P_i = S_i [I | −[d_i]×], d_i the particle's offset
     from its patch centroid over the patch radius, built here in numpy from that definition
-    (the kernels spell the products out block by block). 12×12 particles in 4×4 patches,
-    pinned and contact-filtered particles among them."""
+    (the kernels spell the products out block by block), assembled either way: each stored
+    fine block added into its coarse block (one CPU thread) or a gather per coarse block.
+    12×12 particles in 4×4 patches, pinned and contact-filtered particles among them."""
     from physics.linalg.coarse import DOF, CoarseSpace
 
     model, state = _draped(12, 0.4, seed=5)
     pattern = (model.system.row_ptr.to_numpy(), model.system.col.to_numpy())
     _solver(model, "block-jacobi").assemble(state, Control(), H)
     pcg = _solver(model, "two-level").pcg
-    coarse = pcg.coarse = CoarseSpace(model.particle_count, model.grids, *pattern, size=4)
+    coarse = pcg.coarse = CoarseSpace(model.particle_count, model.grids, *pattern, size=4,
+                                      scatter=scatter)
     r = np.random.default_rng(6).standard_normal((model.particle_count, 3))
     two = pcg.apply_preconditioner(model.system, r, state.cons_kind, state.cons_normal,
                                    positions=state.x)
@@ -294,3 +297,31 @@ def test_coarse_level_is_the_galerkin_product_of_rigid_patch_motions():
     assert np.abs(correction).max() > 1e-3 * np.abs(lines).max()
     # to float32's rounding: the banded factor is stored in float32 (physics.linalg.coarse)
     assert np.abs(two - lines - correction).max() <= 1e-6 * np.abs(correction).max()
+
+
+def test_a_coarse_matrix_that_fails_to_factor_is_retried_from_itself():
+    """Where the banded Cholesky fails (A_c indefinite by rounding), the diagonal is raised and
+    the factorisation tried again on A_c itself, not on what the failed try left of it: the
+    factor kept is that of A_c + (1e-10 + 1e-7 + 1e-4)·max(diag)·I, the first raise that
+    makes it positive definite (to the float32 the factor is stored in)."""
+    from physics.linalg.coarse import CoarseSpace
+
+    model, _ = _draped(12, 0.4, seed=5)
+    pattern = (model.system.row_ptr.to_numpy(), model.system.col.to_numpy())
+    coarse = CoarseSpace(model.particle_count, model.grids, *pattern, size=4, factored=True)
+    m, kd = coarse.m, coarse.kd
+    dense = np.eye(m)
+    dense[10:, 10:] += 0.1 * (np.eye(m - 10, k=1) + np.eye(m - 10, k=-1))  # a band
+    dense[4:6, 4:6] = [[1.0, 1.0], [1.0, 1.0 - 1e-6]]  # an eigenvalue of −5e-7
+    ab = np.zeros((m, kd + 1)).T  # LAPACK's lower band storage, as the coarse level keeps it
+    for k in range(kd + 1):
+        ab[k, :m - k] = np.diag(dense, -k)
+    assert -1e-6 < np.linalg.eigvalsh(dense).min() < -1e-7  # the third try factors it
+    coarse._factor_band(ab)
+    assert coarse.active[None] == 1
+    band = coarse.band.to_numpy().astype(np.float64)  # band[j, k] = L[j + k, j]
+    low = np.zeros((m, m))
+    for k in range(kd + 1):
+        low[np.arange(k, m), np.arange(m - k)] = band[:m - k, k]
+    raised = dense + (1e-10 + 1e-7 + 1e-4) * np.eye(m)
+    assert np.abs(low @ low.T - raised).max() <= 1e-5
