@@ -89,6 +89,26 @@ def _line_blocks(order: np.ndarray, line_ptr: np.ndarray, row_ptr: np.ndarray,
     return code
 
 
+def line_pairs(line_ptr: np.ndarray) -> np.ndarray:
+    """(P, 2) int32: the lines taken two at a time by the sweeps, each pair two neighbouring
+    lines of one length (second −1: a line on its own), every line once, in line order.
+
+    A line's forward and backward substitutions are each a chain of dependent 3×3 products
+    (position k needs k − 1), so one line at a time runs at the latency of that chain; two
+    independent lines in one loop overlap theirs."""
+    lengths = np.diff(np.asarray(line_ptr, dtype=np.int64))
+    out = []
+    l = 0
+    while l < len(lengths):
+        if l + 1 < len(lengths) and lengths[l + 1] == lengths[l]:
+            out.append((l, l + 1))
+            l += 2
+        else:
+            out.append((l, -1))
+            l += 1
+    return np.array(out, dtype=np.int32).reshape(-1, 2)
+
+
 @ti.data_oriented
 class LinePreconditioner:
     """Block-pentadiagonal solves along thread lines (see the module docstring).
@@ -126,6 +146,9 @@ class LinePreconditioner:
         self.factor_l2 = ti.Matrix.field(3, 3, float, m)  # L_{k,k−2}
         self.y = ti.Vector.field(3, float, m)  # per line position: the line solve's values
         self.use_two_apart = ti.field(ti.i32, ())  # as factored last
+        pairs = line_pairs(line_ptr)
+        self.pair_count = len(pairs)
+        self.pairs = ti.Vector.field(2, ti.i32, max(len(pairs), 1))
         #: Factor with the blocks two apart (pentadiagonal); the caller may clear it where
         #: they do not pay (see the module docstring).
         self.two_apart = True
@@ -134,6 +157,8 @@ class LinePreconditioner:
         self.lower.from_numpy(lower.astype(np.int32))
         self.lower2.from_numpy(lower2.astype(np.int32))
         self.place.from_numpy(where.T.copy())
+        if len(pairs):
+            self.pairs.from_numpy(pairs)
 
     def factor(self, A, kind, normal) -> None:
         """Factor every line's Ã_l (once per solve): block-pentadiagonal while
@@ -200,34 +225,74 @@ class LinePreconditioner:
 
     @ti.func
     def sweep(self, r: ti.template(), kind: ti.template(), normal: ti.template(), count):
-        """y = Ã_l⁻¹ S r on the first ``count`` lines (all or none; a top-level loop)."""
+        """y = Ã_l⁻¹ S r on every line when ``count`` > 0, none otherwise (a top-level loop),
+        two lines at a time (:func:`line_pairs`)."""
         two_apart = self.use_two_apart[None]
-        for l in range(count):
-            a, b = self.line_ptr[l], self.line_ptr[l + 1]
-            z_1 = ti.Vector.zero(float, 3)
-            z_2 = ti.Vector.zero(float, 3)
-            # forward: z_k = S r_k − L_{k,k−1} z_{k−1} − L_{k,k−2} z_{k−2}
-            for k in range(a, b):
-                i = self.order[k]
-                z = apply_filter(kind[i], normal[i], r[i]) - self.factor_l[k] @ z_1
-                if two_apart != 0:
-                    z -= self.factor_l2[k] @ z_2
-                self.y[k] = self.inv_pivot[k] @ z  # D_k⁻¹ z_k
-                z_2 = z_1
-                z_1 = z
-            y_1 = ti.Vector.zero(float, 3)
-            y_2 = ti.Vector.zero(float, 3)
-            # backward: y_k = D_k⁻¹ z_k − L_{k+1,k}ᵀ y_{k+1} − L_{k+2,k}ᵀ y_{k+2}
-            for t in range(b - a):
-                k = b - 1 - t
-                yk = self.y[k]
-                if k + 1 < b:
-                    yk -= self.factor_l[k + 1].transpose() @ y_1
-                if two_apart != 0 and k + 2 < b:
-                    yk -= self.factor_l2[k + 2].transpose() @ y_2
-                self.y[k] = yk
-                y_2 = y_1
-                y_1 = yk
+        for p in range(self.pair_count if count > 0 else 0):
+            la, lb = self.pairs[p][0], self.pairs[p][1]
+            a = self.line_ptr[la]
+            length = self.line_ptr[la + 1] - a
+            if lb < 0:
+                z_1 = ti.Vector.zero(float, 3)
+                z_2 = ti.Vector.zero(float, 3)
+                for s in range(length):
+                    z = self._forward(a + s, r, kind, normal, z_1, z_2, two_apart)
+                    z_2 = z_1
+                    z_1 = z
+                y_1 = ti.Vector.zero(float, 3)
+                y_2 = ti.Vector.zero(float, 3)
+                for t in range(length):
+                    y = self._backward(a + length - 1 - t, a + length, y_1, y_2, two_apart)
+                    y_2 = y_1
+                    y_1 = y
+            else:
+                b = self.line_ptr[lb]
+                za_1 = ti.Vector.zero(float, 3)
+                za_2 = ti.Vector.zero(float, 3)
+                zb_1 = ti.Vector.zero(float, 3)
+                zb_2 = ti.Vector.zero(float, 3)
+                for s in range(length):
+                    za = self._forward(a + s, r, kind, normal, za_1, za_2, two_apart)
+                    zb = self._forward(b + s, r, kind, normal, zb_1, zb_2, two_apart)
+                    za_2 = za_1
+                    za_1 = za
+                    zb_2 = zb_1
+                    zb_1 = zb
+                ya_1 = ti.Vector.zero(float, 3)
+                ya_2 = ti.Vector.zero(float, 3)
+                yb_1 = ti.Vector.zero(float, 3)
+                yb_2 = ti.Vector.zero(float, 3)
+                for t in range(length):
+                    ya = self._backward(a + length - 1 - t, a + length, ya_1, ya_2, two_apart)
+                    yb = self._backward(b + length - 1 - t, b + length, yb_1, yb_2, two_apart)
+                    ya_2 = ya_1
+                    ya_1 = ya
+                    yb_2 = yb_1
+                    yb_1 = yb
+
+    @ti.func
+    def _forward(self, k, r: ti.template(), kind: ti.template(), normal: ti.template(), z_1,
+                 z_2, two_apart):
+        """Forward step at line position k: z_k = S r_k − L_{k,k−1} z_{k−1} − L_{k,k−2} z_{k−2}
+        (returned), y_k = D_k⁻¹ z_k."""
+        i = self.order[k]
+        z = apply_filter(kind[i], normal[i], r[i]) - self.factor_l[k] @ z_1
+        if two_apart != 0:
+            z -= self.factor_l2[k] @ z_2
+        self.y[k] = self.inv_pivot[k] @ z
+        return z
+
+    @ti.func
+    def _backward(self, k, end, y_1, y_2, two_apart):
+        """Backward step at line position k (the line ends before ``end``):
+        y_k = D_k⁻¹ z_k − L_{k+1,k}ᵀ y_{k+1} − L_{k+2,k}ᵀ y_{k+2} (stored and returned)."""
+        yk = self.y[k]
+        if k + 1 < end:
+            yk -= self.factor_l[k + 1].transpose() @ y_1
+        if two_apart != 0 and k + 2 < end:
+            yk -= self.factor_l2[k + 2].transpose() @ y_2
+        self.y[k] = yk
+        return yk
 
     @ti.func
     def gathered(self, i, kind, normal):

@@ -8,6 +8,7 @@ converges to the same Δv as block-Jacobi, and that they cut the iterations of a
 import numpy as np
 import pytest
 
+from physics.builder import ClothBuilder, rectangle_grid
 from physics.control import Control
 from physics.integrators import make_integrator
 from physics.state import FIXED, NORMAL
@@ -17,25 +18,30 @@ H = 1.0 / 60.0
 NEW = ("lines", "two-level")
 
 
-def _draped(n: int, size: float, seed: int):
-    """A pinned n×n cloth, crumpled out of plane, a band of particles in contact (filtered
-    along tilted normals): (model, state) with the system of one step assembled."""
-    b, _ = flat_cloth(TEST_MATERIAL, size, n, pins=(0, n - 1))
+def _draped(n: int, size: float, seed: int, cols: int | None = None):
+    """A pinned cloth of n rows and ``cols`` (default n) columns, crumpled out of plane, a
+    band of particles in contact (filtered along tilted normals): (model, state)."""
+    cols = n if cols is None else cols
+    b = ClothBuilder(TEST_MATERIAL)
+    rest = rectangle_grid(size * (cols - 1) / (n - 1), size, n, cols)
+    b.add_grid(rest, np.stack([rest[:, 0], np.ones(len(rest)), rest[:, 1]], axis=1),
+               (n, cols))
+    b.pin([0, cols - 1])
     model = b.finalize()
     rng = np.random.default_rng(seed)
     state = model.state()
     x = model.initial_positions.copy()
-    u = np.linspace(0.0, np.pi, n)
-    x[:, 1] -= 0.2 * size * np.outer(np.sin(u), np.sin(u)).ravel()
+    x[:, 1] -= 0.2 * size * np.outer(np.sin(np.linspace(0.0, np.pi, n)),
+                                     np.sin(np.linspace(0.0, np.pi, cols))).ravel()
     x += 0.01 * size * rng.standard_normal(x.shape)
     state.x.from_numpy(x)
     state.v.from_numpy(0.1 * rng.standard_normal(x.shape))
     kind = np.where(model.pinned_np, FIXED, 0).astype(np.int32)
-    contact = (np.arange(n * n) // n == n // 2) & ~model.pinned_np
+    contact = (np.arange(n * cols) // cols == n // 2) & ~model.pinned_np
     kind[contact] = NORMAL
-    normal = np.zeros((n * n, 3))
+    normal = np.zeros((n * cols, 3))
     normal[:, 1] = 1.0
-    normal[:, 0] = rng.uniform(-0.5, 0.5, n * n)
+    normal[:, 0] = rng.uniform(-0.5, 0.5, n * cols)
     normal /= np.linalg.norm(normal, axis=1, keepdims=True)
     state.cons_kind.from_numpy(kind)
     state.cons_normal.from_numpy(normal)
@@ -57,6 +63,16 @@ def _solver(model, name: str, **options):
 @pytest.fixture(scope="module")
 def small():
     model, state = _draped(8, 0.3, seed=1)
+    integ = _solver(model, "block-jacobi", tolerance=1e-11, max_iterations=5000)
+    integ.assemble(state, Control(), H)
+    return model, state, integ
+
+
+@pytest.fixture(scope="module")
+def odd():
+    """7 rows of 8: the sweeps take the last row line on its own, its neighbour (the first
+    column line) being shorter (physics.linalg.lines.line_pairs)."""
+    model, state = _draped(7, 0.3, seed=2, cols=8)
     integ = _solver(model, "block-jacobi", tolerance=1e-11, max_iterations=5000)
     integ.assemble(state, Control(), H)
     return model, state, integ
@@ -120,15 +136,17 @@ def test_an_unreachable_tolerance_stops_with_the_solution(small, name):
     assert np.abs(state.dv.to_numpy() - ref).max() <= 1e-6 * np.abs(ref).max()
 
 
+@pytest.mark.parametrize("cloth", ("small", "odd"))
 @pytest.mark.parametrize("two_apart", (True, False))
-def test_line_solves_invert_each_thread_lines_band(small, two_apart):
+def test_line_solves_invert_each_thread_lines_band(request, cloth, two_apart):
     """"lines" is Σ_l R_lᵀ B_l⁻¹ R_l over the grid's rows and columns, B_l the restriction of
     Ã = S A S + (I − S) to line l within two particles along it (the bending triples'
     reach: the whole restriction) or, with ``two_apart`` cleared, within one; built here in
-    numpy from the dense matrix, on the crumpled, pinned, contact-filtered 8×8 cloth."""
+    numpy from the dense matrix, on the crumpled, pinned, contact-filtered 8×8 and 7×8
+    cloths (lines swept two at a time, and one on its own)."""
     from physics.linalg.lines import thread_lines
 
-    model, state, _ = small
+    model, state, _ = request.getfixturevalue(cloth)
     n = model.particle_count
     pcg = _solver(model, "lines").pcg
     pcg.lines.two_apart = two_apart
@@ -325,3 +343,13 @@ def test_a_coarse_matrix_that_fails_to_factor_is_retried_from_itself():
         low[np.arange(k, m), np.arange(m - k)] = band[:m - k, k]
     raised = dense + (1e-10 + 1e-7 + 1e-4) * np.eye(m)
     assert np.abs(low @ low.T - raised).max() <= 1e-5
+
+
+def test_lines_are_swept_in_pairs_of_one_length():
+    """Every line once, in order; a pair is two neighbouring lines of one length."""
+    from physics.linalg.lines import line_pairs
+
+    lengths = [5, 5, 3, 5, 5, 5, 1, 1, 2]
+    pairs = line_pairs(np.concatenate([[0], np.cumsum(lengths)]))
+    assert pairs.tolist() == [[0, 1], [2, -1], [3, 4], [5, -1], [6, 7], [8, -1]]
+    assert line_pairs(np.array([0])).shape == (0, 2)
