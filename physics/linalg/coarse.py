@@ -427,7 +427,8 @@ class CoarseSpace:
                 self.band[j, k] = ti.cast(out_t[j, k], ti.f32)
 
     def _factor_band(self, ab: np.ndarray) -> None:
-        """Decouple the filtered unknowns, regularise and factor the band ab in place."""
+        """Decouple the filtered unknowns and regularise the band ab ((kd + 1) × m, as
+        ``_ab``) in place, and factor it (in ``_work``) into ``band``."""
         diag = ab[0].copy()
         top = float(diag.max())
         if not top > 0.0:
@@ -449,7 +450,7 @@ class CoarseSpace:
         def raise_diagonal(e: float) -> None:
             ab[0] += e
 
-        work = self._work if ab.shape == self._work.shape else np.zeros(ab.shape[::-1]).T
+        work = self._work
 
         def factor():
             work[...] = ab  # Fortran order to Fortran order: a plain copy
