@@ -65,6 +65,11 @@ class BenchResult:
     cg_iterations_max: int
     compile_s: float
     peak_rss_mb: float
+    #: linear solves per step (substeps plus rejected attempts) and wall ms per solve: where
+    #: the step-size control cuts steps (the drop's impact), the cost of a step is the cost of
+    #: a solve times the solves it took, and particle counts compare by ms per solve
+    solves_per_step: float = 1.0
+    ms_per_solve: float = 0.0
     repeat: int = 1
     runs_wall_s_per_sim_s: list[float] = field(default_factory=list)
     extra: dict = field(default_factory=dict)  # scene-specific figures (drop: penetration...)
@@ -111,6 +116,7 @@ def format_result(r: BenchResult) -> str:
            else ""),
         f"  ms per step          {r.ms_per_step:.2f} = {split}",
         f"  CG iterations/step   median {r.cg_iterations_median:g}, max {r.cg_iterations_max}",
+        f"  solves per step      {r.solves_per_step:.3f} ({r.ms_per_solve:.2f} ms per solve)",
         f"  compile/warm-up      {r.compile_s:.2f} s (excluded above)",
         f"  peak RSS             {r.peak_rss_mb:.0f} MiB",
     ]

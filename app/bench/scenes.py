@@ -44,11 +44,14 @@ def _load_builtin() -> None:
 
 
 class StepRun:
-    """Per-step figures of one timed run: wall time, phase split, CG iterations."""
+    """Per-step figures of one timed run: wall time, phase split, CG iterations, and the
+    linear solves each step took (its substeps plus the attempts the step-size control
+    rejected: each costs a force assembly and a solve)."""
 
     def __init__(self):
         self.step_seconds: list[float] = []
         self.cg: list[int] = []
+        self.solves: list[int] = []
         self.phase_seconds: dict[str, float] = {}
 
 
@@ -74,12 +77,14 @@ class StepRecorder:
         integ.phase_times = PhaseTimes()
 
         def step(state, control, dt):
+            rejected = getattr(integ, "halvings", 0)
             ti.sync()
             t0 = time.perf_counter()
             rep = inner(integ, state, control, dt)
             ti.sync()
             run.step_seconds.append(time.perf_counter() - t0)
             run.cg.append(rep.cg_iterations)
+            run.solves.append(rep.substeps + getattr(integ, "halvings", 0) - rejected)
             return rep
 
         integ.step = step
@@ -110,7 +115,8 @@ def timed_steps(integ, state, control, dt: float, steps: int, after=None) -> Ste
 def summarize_runs(scene: str, runs: list[StepRun], *, particles: int, triangles: int,
                    dt: float, substeps: int, compile_s: float, extra: dict,
                    simulated_s: float | None = None) -> BenchResult:
-    """Medians over runs of the per-run means (wall s per sim s, ms per step and its split).
+    """Medians over runs of the per-run means (wall s per sim s, ms per step and its split,
+    solves per step, ms per solve).
 
     ``simulated_s`` defaults to steps × dt (pass it where steps were shortened by retries).
     """
@@ -121,9 +127,12 @@ def summarize_runs(scene: str, runs: list[StepRun], *, particles: int, triangles
     split = {p: median([1e3 * r.phase_seconds.get(p, 0.0) / max(len(r.step_seconds), 1)
                         for r in runs]) for p in PHASES}
     cg = [c for r in runs for c in r.cg]
+    solves = [sum(r.solves) / max(len(r.solves), 1) for r in runs]
+    per_solve = [1e3 * sum(r.step_seconds) / max(sum(r.solves), 1) for r in runs]
     return BenchResult(
         scene=scene, particles=particles, triangles=triangles, dt=dt, substeps=substeps,
         steps=steps, simulated_s=sim, wall_s_per_sim_s=median(per_run), ms_per_step=median(ms),
         ms_per_step_split=split, cg_iterations_median=median(cg), cg_iterations_max=max(cg),
+        solves_per_step=median(solves), ms_per_solve=median(per_solve),
         compile_s=compile_s, peak_rss_mb=peak_rss_mb(), repeat=len(runs),
         runs_wall_s_per_sim_s=per_run, extra=extra)

@@ -18,8 +18,8 @@ def test_drop_prints_figures_and_writes_json(tmp_path, capsys):
     assert main(["bench", "drop", "--n", "10", "--json", str(out), "--arch", "cpu"]) == 0
     text = capsys.readouterr().out
     for word in ("particles", "triangles", "time step", "wall s per sim s", "force assembly",
-                 "CG solve", "collision", "CG iterations", "compile/warm-up", "peak RSS",
-                 "max_penetration_m", "on_sphere"):
+                 "CG solve", "collision", "CG iterations", "solves per step", "compile/warm-up",
+                 "peak RSS", "max_penetration_m", "on_sphere"):
         assert word in text, word
     data = json.loads(out.read_text())
     assert KEYS <= set(data)
@@ -36,6 +36,11 @@ def test_drop_prints_figures_and_writes_json(tmp_path, capsys):
     split = sum(data["ms_per_step_split"].values())
     assert 0.8 * data["ms_per_step"] <= split <= 1.01 * data["ms_per_step"]
     assert data["cg_iterations_max"] >= data["cg_iterations_median"] >= 1
+    # Every step solves at least once; each halving the step-size control made costs one
+    # rejected attempt and leaves at least two substeps in its place.
+    assert data["solves_per_step"] >= 1.0 + 2 * data["halved_steps"] / data["steps"] - 1e-12
+    assert data["ms_per_solve"] == pytest.approx(
+        data["ms_per_step"] / data["solves_per_step"], rel=1e-9)
     assert data["compile_s"] > 0 and data["peak_rss_mb"] > 10
     # Physics: the sphere stops the cloth at the thickness offset, friction holds it on top.
     assert 0.0 <= data["max_penetration_m"] < 1e-3
