@@ -118,14 +118,16 @@ def main(argv=None) -> int:
     init_taichi(args.arch, deterministic=args.threads == "one")
     rows = []
     print(f"{'N':>5} {'particles':>9} {'ms/step':>9} {'forces':>8} {'CG':>8} {'collis.':>8} "
-          f"{'other':>7} {'CG its':>7} {'wall/sim s':>10} {'pen. mm':>8} {'on':>5}")
+          f"{'other':>7} {'CG its':>7} {'solves':>6} {'ms/solve':>8} {'wall/sim s':>10} "
+          f"{'pen. mm':>8} {'on':>5}")
     for n in sizes:
         r = run_scene("drop", BenchOptions(n=n, substeps=args.substeps, repeat=args.repeat))
         s = r.ms_per_step_split
         rows.append(r.to_json())
         print(f"{n:>5} {r.particles:>9} {r.ms_per_step:>9.2f} {s['forces']:>8.2f} "
               f"{s['solve']:>8.2f} {s['collision']:>8.2f} {s['other']:>7.2f} "
-              f"{r.cg_iterations_median:>7.0f} {r.wall_s_per_sim_s:>10.3f} "
+              f"{r.cg_iterations_median:>7.0f} {r.solves_per_step:>6.3f} {r.ms_per_solve:>8.2f} "
+              f"{r.wall_s_per_sim_s:>10.3f} "
               f"{1e3 * r.extra['max_penetration_m']:>8.3f} {str(r.extra['on_sphere']):>5}",
               flush=True)
     out = Path(args.out)
@@ -136,7 +138,10 @@ def main(argv=None) -> int:
         p = [r["particles"] for r in rows]
         ms = [r["ms_per_step"] for r in rows]
         slope = np.polyfit(np.log10(p), np.log10(ms), 1)[0]
-        print(f"log-log slope of ms/step against particles: {slope:.2f}")
+        per_solve = [r["ms_per_solve"] for r in rows]
+        slope_solve = np.polyfit(np.log10(p), np.log10(per_solve), 1)[0]
+        print(f"log-log slope of ms/step against particles: {slope:.2f} "
+              f"(ms/solve: {slope_solve:.2f})")
         plot_loglog(p, ms, out / "scaling.png",
                     f"drapesim drop: ms per step vs particles (slope {slope:.2f})")
     print(f"wrote {out / 'scaling.json'}" + (f", {out / 'scaling.png'}" if len(rows) >= 2 else ""))
