@@ -311,20 +311,31 @@ class CoarseSpace:
                 # d_i × column c of the top).
                 blk = filter_block(A.block(self.fine_slot[k]), kind[i], normal[i], kind[j],
                                    normal[j])
-                dj = self.offset(j)
-                di = self.offset(i)
-                top = ti.Matrix.zero(float, 3, DOF)
-                for r in ti.static(range(3)):
-                    rot = dj.cross(ti.Vector([blk[r, 0], blk[r, 1], blk[r, 2]]))
-                    for c in ti.static(range(3)):
-                        top[r, c] = blk[r, c]
-                        top[r, 3 + c] = rot[c]
-                for c in ti.static(range(DOF)):
-                    low = di.cross(ti.Vector([top[0, c], top[1, c], top[2, c]]))
-                    for r in ti.static(range(3)):
-                        acc[r, c] += top[r, c]
-                        acc[3 + r, c] += low[r]
+                acc += self._t_transpose_times(self.offset(i), self._times_t(blk, self.offset(j)))
             self.blocks[b] = acc
+
+    @ti.func
+    def _times_t(self, blk, dj):
+        """B T_j = [B | −B[d_j]×] (3×6; row r of −B[d]× is d × row r of B)."""
+        top = ti.Matrix.zero(float, 3, DOF)
+        for r in ti.static(range(3)):
+            rot = dj.cross(ti.Vector([blk[r, 0], blk[r, 1], blk[r, 2]]))
+            for c in ti.static(range(3)):
+                top[r, c] = blk[r, c]
+                top[r, 3 + c] = rot[c]
+        return top
+
+    @ti.func
+    def _t_transpose_times(self, di, top):
+        """T_iᵀ W for a 3×6 W: the top rows W, the bottom rows [d_i]× W (column c is d_i ×
+        column c of W) (6×6)."""
+        m = ti.Matrix.zero(float, DOF, DOF)
+        for c in ti.static(range(DOF)):
+            low = di.cross(ti.Vector([top[0, c], top[1, c], top[2, c]]))
+            for r in ti.static(range(3)):
+                m[r, c] = top[r, c]
+                m[3 + r, c] = low[r]
+        return m
 
     @ti.kernel
     def _assemble_scatter(self, A: ti.template(), x: ti.template(), kind: ti.template(),
@@ -352,23 +363,13 @@ class CoarseSpace:
                     if code >= 0:
                         j = A.up_col[k]
                         blk = filter_block(A.blocks[k], kind[i], normal[i], kind[j], normal[j])
-                        dj = self.offset(j)
-                        for r in ti.static(range(3)):
-                            rot = dj.cross(ti.Vector([blk[r, 0], blk[r, 1], blk[r, 2]]))
-                            for c in ti.static(range(3)):
-                                top[r, c] += blk[r, c]
-                                top[r, 3 + c] += rot[c]
+                        top += self._times_t(blk, self.offset(j))
 
     @ti.func
     def _add_term(self, code, di, top):
         """Coarse block code >> 2 += T_iᵀ W (W = top, 3×6), as code & 3 says (see
         :meth:`_assemble_scatter`)."""
-        m = ti.Matrix.zero(float, DOF, DOF)
-        for c in ti.static(range(DOF)):
-            low = di.cross(ti.Vector([top[0, c], top[1, c], top[2, c]]))
-            for r in ti.static(range(3)):
-                m[r, c] = top[r, c]
-                m[3 + r, c] = low[r]
+        m = self._t_transpose_times(di, top)
         how = code & 3
         if how == 1:
             m = m.transpose()
